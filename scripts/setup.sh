@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs what vrl needs from Debian's packages. Safe to run twice.
+set -euo pipefail
+pkgs=(build-essential cmake ninja-build pkg-config
+  libeigen3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
+  libmujoco-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
+  python3 python3-zmq python3-protobuf)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,205 @@
+#include "vrl/core/config.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "vrl/core/check.h"
+
+namespace vrl::core {
+namespace {
+
+std::vector<std::string> split_path(std::string_view path) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = path.find('.', start);
+    parts.emplace_back(path.substr(start, dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+void collect_leaves(const toml::table& table, const std::string& prefix,
+                    std::vector<std::string>& out) {
+  for (const auto& [key, node] : table) {
+    const std::string path = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
+    if (const auto* sub = node.as_table()) {
+      collect_leaves(*sub, path, out);
+    } else {
+      out.push_back(path);
+    }
+  }
+}
+
+}  // namespace
+
+TomlReader::TomlReader(const toml::table& root, std::string source)
+    : root_(root), source_(std::move(source)) {}
+
+const toml::node* TomlReader::find(std::string_view path) {
+  used_.emplace(path);
+  const toml::node* node = &root_;
+  for (const auto& part : split_path(path)) {
+    const auto* table = node->as_table();
+    if (table == nullptr) return nullptr;
+    node = table->get(part);
+    if (node == nullptr) return nullptr;
+  }
+  return node;
+}
+
+void TomlReader::type_error(std::string_view path, std::string_view expected,
+                            const toml::node& node) const {
+  throw InputError(fmt::format("{}: key '{}' must be {}, got {}", source_, path, expected,
+                               type_name(node)));
+}
+
+void TomlReader::operator()(std::string_view path, double& value, std::string_view) {
+  const auto* node = find(path);
+  if (node == nullptr) return;
+  if (const auto* f = node->as_floating_point()) {
+    value = f->get();
+  } else if (const auto* i = node->as_integer()) {
+    value = static_cast<double>(i->get());
+  } else {
+    type_error(path, "a number", *node);
+  }
+  if (!std::isfinite(value)) {
+    throw InputError(fmt::format("{}: key '{}' must be finite, got {}", source_, path, value));
+  }
+}
+
+void TomlReader::operator()(std::string_view path, std::int64_t& value, std::string_view) {
+  const auto* node = find(path);
+  if (node == nullptr) return;
+  const auto* i = node->as_integer();
+  if (i == nullptr) type_error(path, "an integer", *node);
+  value = i->get();
+}
+
+void TomlReader::operator()(std::string_view path, int& value, std::string_view doc) {
+  std::int64_t wide = value;
+  (*this)(path, wide, doc);
+  if (wide < INT32_MIN || wide > INT32_MAX) {
+    throw InputError(fmt::format("{}: key '{}' is out of range for an integer ({})", source_,
+                                 path, wide));
+  }
+  value = static_cast<int>(wide);
+}
+
+void TomlReader::operator()(std::string_view path, bool& value, std::string_view) {
+  const auto* node = find(path);
+  if (node == nullptr) return;
+  const auto* b = node->as_boolean();
+  if (b == nullptr) type_error(path, "a boolean", *node);
+  value = b->get();
+}
+
+void TomlReader::operator()(std::string_view path, std::string& value, std::string_view) {
+  const auto* node = find(path);
+  if (node == nullptr) return;
+  const auto* s = node->as_string();
+  if (s == nullptr) type_error(path, "a string", *node);
+  value = s->get();
+}
+
+void TomlReader::reject_unknown_keys() const {
+  std::vector<std::string> leaves;
+  collect_leaves(root_, "", leaves);
+  std::string unknown;
+  for (const auto& leaf : leaves) {
+    if (used_.find(leaf) == used_.end()) unknown += (unknown.empty() ? "" : ", ") + leaf;
+  }
+  if (!unknown.empty()) throw InputError(fmt::format("{}: unknown key(s): {}", source_, unknown));
+}
+
+template <class T>
+void TomlWriter::put(std::string_view path, T value) {
+  const auto parts = split_path(path);
+  toml::table* table = &root_;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    auto* next = table->get_as<toml::table>(parts[i]);
+    if (next == nullptr) {
+      table->insert_or_assign(parts[i], toml::table{});
+      next = table->get_as<toml::table>(parts[i]);
+    }
+    table = next;
+  }
+  table->insert_or_assign(parts.back(), std::move(value));
+}
+
+void TomlWriter::operator()(std::string_view path, const double& value, std::string_view) {
+  put(path, value);
+}
+void TomlWriter::operator()(std::string_view path, const int& value, std::string_view) {
+  put(path, static_cast<std::int64_t>(value));
+}
+void TomlWriter::operator()(std::string_view path, const std::int64_t& value, std::string_view) {
+  put(path, value);
+}
+void TomlWriter::operator()(std::string_view path, const bool& value, std::string_view) {
+  put(path, value);
+}
+void TomlWriter::operator()(std::string_view path, const std::string& value, std::string_view) {
+  put(path, value);
+}
+
+toml::table parse_toml_file(const std::string& path) {
+  try {
+    return toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", path, where.line, where.column,
+                                 e.description()));
+  }
+}
+
+void apply_override(toml::table& root, std::string_view assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    throw InputError(fmt::format("--set '{}': expected key=value", assignment));
+  }
+  const std::string key(assignment.substr(0, eq));
+  const std::string text(assignment.substr(eq + 1));
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + text);
+  } catch (const toml::parse_error&) {
+    // a bare word such as `previous` is a string
+    parsed = toml::table{};
+    parsed.insert("v", text);
+  }
+  const auto parts = split_path(key);
+  toml::table* table = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    auto* next = table->get_as<toml::table>(parts[i]);
+    if (next == nullptr) {
+      table->insert_or_assign(parts[i], toml::table{});
+      next = table->get_as<toml::table>(parts[i]);
+    }
+    table = next;
+  }
+  table->insert_or_assign(parts.back(), *parsed.get("v"));
+}
+
+void require(bool ok, std::string_view name, std::string_view what, double value) {
+  if (!ok) throw InputError(fmt::format("config: {} must be {} (got {})", name, what, value));
+}
+
+}  // namespace vrl::core

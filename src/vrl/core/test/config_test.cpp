@@ -1,0 +1,100 @@
+#include "vrl/core/config.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "vrl/core/check.h"
+
+namespace vrl::core {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Demo {
+  double gain = 1.5;
+  int count = 3;
+  bool on = false;
+  std::string mode = "a";
+};
+
+template <class V, class C>
+void visit(V& v, C& c) {
+  v("group.gain", c.gain);
+  v("group.count", c.count);
+  v("on", c.on);
+  v("mode", c.mode);
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    const auto table = toml::parse(text);
+    Demo d;
+    TomlReader r(table, "demo.toml");
+    visit(r, d);
+    r.reject_unknown_keys();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, ReadsAndKeepsDefaults) {
+  const auto table = toml::parse("on = true\n[group]\ngain = 2\n");
+  Demo d;
+  TomlReader r(table, "demo.toml");
+  visit(r, d);
+  r.reject_unknown_keys();
+  EXPECT_EQ(d.gain, 2.0);
+  EXPECT_EQ(d.count, 3);
+  EXPECT_TRUE(d.on);
+}
+
+TEST(Config, RoundTripsThroughWriter) {
+  Demo d{0.1, 9, true, "b"};
+  TomlWriter w;
+  visit(w, d);
+  Demo e;
+  TomlReader r(w.table(), "written");
+  visit(r, e);
+  r.reject_unknown_keys();
+  EXPECT_EQ(e.gain, 0.1);
+  EXPECT_EQ(e.count, 9);
+  EXPECT_EQ(e.mode, "b");
+}
+
+TEST(Config, ErrorsNameTheProblem) {
+  EXPECT_THAT(error_of("[group]\ngain = \"x\"\n"),
+              HasSubstr("key 'group.gain' must be a number, got a string"));
+  EXPECT_THAT(error_of("[group]\ncount = 1.5\n"), HasSubstr("'group.count' must be an integer"));
+  EXPECT_THAT(error_of("[group]\ngian = 1.0\n"), HasSubstr("unknown key(s): group.gian"));
+  EXPECT_THAT(error_of("on = 1\n"), HasSubstr("'on' must be a boolean"));
+}
+
+TEST(Config, OverridesParseTomlOrBareWords) {
+  toml::table t;
+  apply_override(t, "group.gain=0.25");
+  apply_override(t, "mode=previous");
+  Demo d;
+  TomlReader r(t, "--set");
+  visit(r, d);
+  EXPECT_EQ(d.gain, 0.25);
+  EXPECT_EQ(d.mode, "previous");
+  try {
+    apply_override(t, "novalue");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("expected key=value"));
+  }
+}
+
+TEST(Config, MalformedFileNamesLine) {
+  try {
+    parse_toml_file(VRL_SOURCE_DIR "/src/vrl/core/test/data/malformed.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("malformed.toml:2:"));
+  }
+}
+
+}  // namespace
+}  // namespace vrl::core
