@@ -1,0 +1,247 @@
+#include "vrl/learning/actor_critic.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
+#include "vrl/core/units.h"
+
+namespace vrl::learning {
+namespace {
+
+template <class E>
+E parse_choice(const std::string& key, const std::string& value,
+               std::initializer_list<std::pair<const char*, E>> options) {
+  std::string names;
+  for (const auto& [name, e] : options) {
+    if (value == name) return e;
+    names += (names.empty() ? "\"" : ", \"") + std::string(name) + "\"";
+  }
+  throw core::InputError(fmt::format("config: {} must be one of {} (got \"{}\")", key, names, value));
+}
+
+TraceTiming parse_timing(const std::string& s) {
+  return parse_choice<TraceTiming>("learner.trace_timing", s,
+                                   {{"previous", TraceTiming::kPrevious}, {"printed", TraceTiming::kPrinted}});
+}
+ActorTrace parse_actor_trace(const std::string& s) {
+  return parse_choice<ActorTrace>("learner.actor_trace", s,
+                                  {{"noise", ActorTrace::kNoise}, {"printed", ActorTrace::kPrinted}});
+}
+FailureValue parse_failure_value(const std::string& s) {
+  return parse_choice<FailureValue>("learner.failure_value", s,
+                                    {{"zero", FailureValue::kZero}, {"bootstrap", FailureValue::kBootstrap}});
+}
+Sigmoid parse_sigmoid(const std::string& s) {
+  return parse_choice<Sigmoid>("learner.sigmoid", s,
+                               {{"tanh", Sigmoid::kTanh}, {"logistic", Sigmoid::kLogistic}, {"atan", Sigmoid::kAtan}});
+}
+
+double dot(const std::vector<double>& w, const double* b, int k) {
+  return Eigen::Map<const Eigen::VectorXd>(w.data(), k).dot(Eigen::Map<const Eigen::VectorXd>(b, k));
+}
+
+}  // namespace
+
+void validate(const LearnerParams& p) {
+  for (int j = 0; j < kStateDim; ++j) {
+    core::require(p.mu[j] > 0.0, fmt::format("learner.mu[{}]", j), "> 0", p.mu[j]);
+  }
+  core::require(p.a_min > 0.0 && p.a_min <= 1.0, "learner.a_min", "in (0, 1]", p.a_min);
+  core::require(p.e_max >= 0.0, "learner.e_max", ">= 0", p.e_max);
+  core::require(p.max_units >= 1 && p.max_units <= 1000000, "learner.max_units", "in [1, 1e6]",
+                p.max_units);
+  core::require(p.alpha >= 0.0, "learner.alpha", ">= 0", p.alpha);
+  core::require(p.beta >= 0.0, "learner.beta", ">= 0", p.beta);
+  core::require(p.lambda >= 0.0 && p.lambda <= 1.0, "learner.lambda", "in [0, 1]", p.lambda);
+  core::require(p.gamma >= 0.0 && p.gamma <= 1.0, "learner.gamma", "in [0, 1]", p.gamma);
+  core::require(p.trace_threshold > 0.0, "learner.trace_threshold", "> 0", p.trace_threshold);
+  core::require(p.u_max_m > 0.0, "learner.u_max_m", "> 0", p.u_max_m);
+  core::require(p.sigma_max >= 0.0, "learner.sigma_max", ">= 0", p.sigma_max);
+  parse_timing(p.trace_timing);
+  parse_actor_trace(p.actor_trace);
+  parse_failure_value(p.failure_value);
+  parse_sigmoid(p.sigmoid);
+}
+
+double value(const Model& m, const State& s, double* scratch) {
+  if (m.size() == 0) return 0.0;
+  m.basis.evaluate(s, scratch);
+  return dot(m.v, scratch, m.size());
+}
+
+double actor_drive(const Model& m, const State& s, double* scratch) {
+  if (m.size() == 0) return 0.0;
+  m.basis.evaluate(s, scratch);
+  return dot(m.w, scratch, m.size());
+}
+
+double squash(Sigmoid g, double z) {
+  switch (g) {
+    case Sigmoid::kTanh: return std::tanh(z);
+    case Sigmoid::kLogistic: return 2.0 / (1.0 + std::exp(-z)) - 1.0;
+    case Sigmoid::kAtan: return 2.0 / core::kPi * std::atan(core::kPi / 2.0 * z);
+  }
+  VRL_CHECK(false);
+}
+
+ActorCritic::ActorCritic(const LearnerParams& params, Model model)
+    : params_(params),
+      timing_(parse_timing(params.trace_timing)),
+      actor_trace_(parse_actor_trace(params.actor_trace)),
+      failure_value_(parse_failure_value(params.failure_value)),
+      sigmoid_(parse_sigmoid(params.sigmoid)),
+      model_(std::move(model)) {
+  if (model_.size() == 0 && model_.basis.mu() == State{}) model_.basis = GaussianBasis(params.mu);
+  if (model_.basis.mu() != params.mu) {
+    const auto& m = model_.basis.mu();
+    throw core::InputError(fmt::format(
+        "initial model: its basis metric mu = ({}, {}, {}, {}) differs from learner.mu = ({}, {}, {}, {})",
+        m[0], m[1], m[2], m[3], params.mu[0], params.mu[1], params.mu[2], params.mu[3]));
+  }
+  if (model_.size() > params.max_units) {
+    throw core::InputError(fmt::format("initial model: it holds {} units, more than learner.max_units = {}",
+                                       model_.size(), params.max_units));
+  }
+  VRL_CHECK(static_cast<int>(model_.v.size()) == model_.size());
+  VRL_CHECK(static_cast<int>(model_.w.size()) == model_.size());
+  // size everything once: the decision loop must not allocate
+  const auto cap = static_cast<std::size_t>(params.max_units);
+  model_.basis.reserve(params.max_units);
+  model_.v.reserve(cap);
+  model_.w.reserve(cap);
+  b_.assign(cap, 0.0);
+  e_c_.assign(cap, 0.0);
+  e_a_.assign(cap, 0.0);
+  cap_reached_ = model_.size() >= params.max_units;
+}
+
+void ActorCritic::begin_trial() {
+  std::fill(e_c_.begin(), e_c_.end(), 0.0);
+  std::fill(e_a_.begin(), e_a_.end(), 0.0);
+  has_prev_ = false;
+  noise_prev_ = 0.0;
+}
+
+double ActorCritic::apply_rule(double trace, double b, double scale) const {
+  // eqs. (7), (10): a unit that dominates the state has its trace replaced
+  return b >= params_.trace_threshold ? scale : params_.lambda * trace + scale * b;
+}
+
+void ActorCritic::accumulate_traces(const double* b, double actor_scale, int begin) {
+  const int K = model_.size();
+  for (int k = begin; k < K; ++k) {
+    e_c_[k] = apply_rule(e_c_[k], b[k], 1.0);
+    e_a_[k] = apply_rule(e_a_[k], b[k], actor_scale);
+  }
+}
+
+void ActorCritic::learn(double delta) {
+  const Eigen::Index K = model_.size();
+  Eigen::Map<Eigen::VectorXd>(model_.v.data(), K) +=
+      (params_.beta * delta) * Eigen::Map<const Eigen::VectorXd>(e_c_.data(), K);
+  Eigen::Map<Eigen::VectorXd>(model_.w.data(), K) +=
+      (params_.alpha * delta) * Eigen::Map<const Eigen::VectorXd>(e_a_.data(), K);
+}
+
+bool ActorCritic::try_add_unit(const State& centre) {
+  if (model_.size() >= params_.max_units) {
+    cap_reached_ = true;
+    return false;
+  }
+  const int k = model_.size();
+  model_.basis.add(centre);
+  model_.v.push_back(0.0);
+  model_.w.push_back(0.0);
+  e_c_[k] = 0.0;
+  e_a_[k] = 0.0;
+  return true;
+}
+
+Decision ActorCritic::decide(const State& s, double reward, core::Rng& rng) {
+  for (double x : s) VRL_CHECK(std::isfinite(x));
+  Decision d;
+  double* b = b_.data();
+  auto eval = model_.basis.evaluate(s, b);
+  double v_now = dot(model_.v, b, model_.size());
+  const double actor_scale_prev = actor_trace_ == ActorTrace::kNoise ? noise_prev_ : 1.0;
+
+  if (has_prev_) {
+    const double delta = reward + params_.gamma * v_now - v_prev_;
+    d.td_error = delta;
+    if (timing_ == TraceTiming::kPrevious) {
+      // the error corrects s_{n-1}: a new unit goes there, credited like a trace at s_{n-1}
+      if (std::abs(delta) > params_.e_max && max_a_prev_ < params_.a_min && try_add_unit(s_prev_)) {
+        const int k = model_.size() - 1;
+        // its normalized activation at s_{n-1}: a = 1 against the others' sum
+        const double bk = 1.0 / (1.0 + a_sum_prev_);
+        e_c_[k] = apply_rule(0.0, bk, 1.0);
+        e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
+        eval = model_.basis.evaluate(s, b);
+        d.added_unit = true;
+      }
+      learn(delta);
+    } else {
+      if (std::abs(delta) > params_.e_max && eval.max_activation < params_.a_min && try_add_unit(s)) {
+        eval = model_.basis.evaluate(s, b);
+        d.added_unit = true;
+      }
+      accumulate_traces(b, actor_scale_prev, 0);
+      learn(delta);
+    }
+    v_now = dot(model_.v, b, model_.size());
+  } else if (timing_ == TraceTiming::kPrinted) {
+    accumulate_traces(b, 0.0, 0);
+  }
+
+  // the action: eq. (8) with the exploration magnitude of eq. (11)
+  const double sigma = std::min(params_.sigma_max, std::max(0.0, -v_now));
+  const double noise = sigma * rng.normal();
+  const double drive = dot(model_.w, b, model_.size());
+  d.u_m = params_.u_max_m * squash(sigmoid_, drive + noise) + params_.u_bias_m;
+  d.value = v_now;
+  d.sigma = sigma;
+
+  if (timing_ == TraceTiming::kPrevious) {
+    accumulate_traces(b, actor_trace_ == ActorTrace::kNoise ? noise : 1.0, 0);
+  }
+  has_prev_ = true;
+  s_prev_ = s;
+  v_prev_ = v_now;
+  max_a_prev_ = eval.max_activation;
+  a_sum_prev_ = eval.activation_sum;
+  noise_prev_ = noise;
+  return d;
+}
+
+void ActorCritic::end_failure(double reward, const State& failing_state) {
+  if (!has_prev_) return;
+  double target = reward;
+  double* b = b_.data();
+  if (failure_value_ == FailureValue::kBootstrap && model_.size() > 0) {
+    for (double x : failing_state) VRL_CHECK(std::isfinite(x));
+    target += params_.gamma * value(model_, failing_state, b);
+  }
+  const double delta = target - v_prev_;
+  const double actor_scale_prev = actor_trace_ == ActorTrace::kNoise ? noise_prev_ : 1.0;
+  if (timing_ == TraceTiming::kPrevious) {
+    if (std::abs(delta) > params_.e_max && max_a_prev_ < params_.a_min && try_add_unit(s_prev_)) {
+      const int k = model_.size() - 1;
+      const double bk = 1.0 / (1.0 + a_sum_prev_);
+      e_c_[k] = apply_rule(0.0, bk, 1.0);
+      e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
+    }
+  } else if (model_.size() > 0) {
+    // as printed, the failing state enters the traces before the error is applied
+    model_.basis.evaluate(failing_state, b);
+    accumulate_traces(b, actor_scale_prev, 0);
+  }
+  learn(delta);
+  has_prev_ = false;
+}
+
+}  // namespace vrl::learning

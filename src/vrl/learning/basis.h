@@ -1,0 +1,51 @@
+#pragma once
+// The adaptive normalized Gaussian basis (the paper's eq. (4)) shared by critic and actor.
+
+#include <array>
+#include <vector>
+
+namespace vrl::learning {
+
+inline constexpr int kStateDim = 4;
+
+/// The learner's state (theta rad, theta_dot rad/s, x m, x_dot m/s).
+using State = std::array<double, kStateDim>;
+
+/// Basis centres with the diagonal metric M = diag(mu) common to every unit.
+/// Centres are stored per dimension (structure of arrays), pre-scaled by mu, so that one
+/// evaluation is a few vectorised passes over K contiguous doubles.
+class GaussianBasis {
+ public:
+  GaussianBasis() = default;
+  explicit GaussianBasis(const State& mu) : mu_(mu) {}
+
+  /// Reserves room for `capacity` units so that adding units later does not allocate.
+  void reserve(int capacity);
+
+  int size() const { return static_cast<int>(scaled_[0].size()); }
+  int capacity() const { return static_cast<int>(scaled_[0].capacity()); }
+  const State& mu() const { return mu_; }
+
+  /// Adds a unit centred at `centre` (state units).
+  void add(const State& centre);
+
+  /// The centre of unit k in state units.
+  State centre(int k) const;
+
+  /// Raw activations a_k are exp(-|M (s - c_k)|^2 / 2); the basis b_k = a_k / sum_l a_l.
+  struct Eval {
+    double max_activation = 0.0;  ///< max_k a_k(s); 0 when there are no units
+    double activation_sum = 0.0;  ///< sum_k a_k(s); may underflow to 0 far from all units
+  };
+
+  /// Writes the normalized basis b(s) into b[0..size()). Safe far from every centre: the
+  /// normalization is computed relative to the largest activation, so it never divides 0 by 0.
+  Eval evaluate(const State& s, double* b) const;
+
+ private:
+  State mu_{};
+  std::array<std::vector<double>, kStateDim> scaled_;  // mu_j * c_kj
+  std::array<std::vector<double>, kStateDim> raw_;     // c_kj, so saving is exact
+};
+
+}  // namespace vrl::learning

@@ -1,0 +1,150 @@
+#include "vrl/learning/model_file.h"
+
+#include <fmt/format.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+#include "vrl/core/check.h"
+
+namespace vrl::learning {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the model format is little-endian");
+
+constexpr char kMagic[8] = {'V', 'R', 'L', 'M', 'O', 'D', 'E', 'L'};
+
+std::uint64_t fnv1a(const char* data, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+template <class T>
+void put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+
+template <class T>
+T get(const std::string& in, std::size_t& at) {
+  T v;
+  std::memcpy(&v, in.data() + at, sizeof(T));
+  at += sizeof(T);
+  return v;
+}
+
+}  // namespace
+
+void save_model(const Model& model, const nlohmann::json& provenance, const std::string& path) {
+  const int K = model.size();
+  const auto& mu = model.basis.mu();
+  nlohmann::json header = {
+      {"format", "vrl-model"},
+      {"version", kModelFormatVersion},
+      {"state", {"theta_rad", "theta_dot_rad_s", "x_m", "x_dot_m_s"}},
+      {"mu", {mu[0], mu[1], mu[2], mu[3]}},
+      {"units", K},
+      {"arrays", {"centres[units][4]", "critic_v[units]", "actor_w[units]"}},
+      {"provenance", provenance},
+  };
+  const std::string text = header.dump();
+  std::string out;
+  out.reserve(24 + text.size() + static_cast<std::size_t>(K) * 6 * sizeof(double));
+  out.append(kMagic, sizeof(kMagic));
+  put(out, static_cast<std::uint32_t>(kModelFormatVersion));
+  put(out, static_cast<std::uint32_t>(text.size()));
+  out += text;
+  for (int k = 0; k < K; ++k) {
+    const auto c = model.basis.centre(k);
+    for (double x : c) put(out, x);
+  }
+  for (double x : model.v) put(out, x);
+  for (double x : model.w) put(out, x);
+  put(out, fnv1a(out.data(), out.size()));
+
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw core::InputError(fmt::format("cannot write model file '{}'", tmp));
+    f.write(out.data(), static_cast<std::streamsize>(out.size()));
+    f.flush();
+    if (!f) throw core::InputError(fmt::format("failed writing model file '{}'", tmp));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw core::InputError(fmt::format("cannot move model file into '{}': {}", path, ec.message()));
+}
+
+LoadedModel load_model(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw core::InputError(fmt::format("model file '{}': cannot open", path));
+  const std::string in((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const auto fail = [&](const std::string& why) -> core::InputError {
+    return core::InputError(fmt::format("model file '{}': {}", path, why));
+  };
+  if (in.size() < 16 || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw fail("not a vrl model file (bad magic)");
+  }
+  std::size_t at = 8;
+  const auto version = get<std::uint32_t>(in, at);
+  if (version != kModelFormatVersion) {
+    throw fail(fmt::format("format version {} is not supported (this vrl reads version {})", version,
+                           kModelFormatVersion));
+  }
+  const auto hlen = get<std::uint32_t>(in, at);
+  if (in.size() < at + hlen + 8) throw fail("truncated inside the header");
+  nlohmann::json header;
+  try {
+    header = nlohmann::json::parse(in.substr(at, hlen));
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(std::string("corrupted header: ") + e.what());
+  }
+  at += hlen;
+  if (!header.is_object() || !header.contains("units") || !header["units"].is_number_integer() ||
+      !header.contains("mu") || !header["mu"].is_array() || header["mu"].size() != 4) {
+    throw fail("header lacks 'units' or a 4-element 'mu'");
+  }
+  const long long K = header["units"].get<long long>();
+  if (K < 0 || K > 10000000) throw fail(fmt::format("implausible unit count {}", K));
+  const std::size_t need = at + static_cast<std::size_t>(K) * 6 * sizeof(double) + 8;
+  if (in.size() < need) {
+    throw fail(fmt::format("truncated: {} units need {} bytes, the file has {}", K, need, in.size()));
+  }
+  if (in.size() > need) throw fail(fmt::format("{} unexpected bytes after the data", in.size() - need));
+  std::size_t sum_at = need - 8;
+  if (get<std::uint64_t>(in, sum_at) != fnv1a(in.data(), need - 8)) {
+    throw fail("corrupted: checksum mismatch");
+  }
+  State mu;
+  for (int j = 0; j < kStateDim; ++j) {
+    if (!header["mu"][j].is_number()) throw fail("mu is not numeric");
+    mu[j] = header["mu"][j].get<double>();
+  }
+  LoadedModel out;
+  out.header = header;
+  out.model.basis = GaussianBasis(mu);
+  out.model.basis.reserve(static_cast<int>(K));
+  for (long long k = 0; k < K; ++k) {
+    State c;
+    for (auto& x : c) x = get<double>(in, at);
+    out.model.basis.add(c);
+  }
+  out.model.v.resize(static_cast<std::size_t>(K));
+  out.model.w.resize(static_cast<std::size_t>(K));
+  for (auto& x : out.model.v) x = get<double>(in, at);
+  for (auto& x : out.model.w) x = get<double>(in, at);
+  for (double x : out.model.v) if (!std::isfinite(x)) throw fail("critic weight is not finite");
+  for (double x : out.model.w) if (!std::isfinite(x)) throw fail("actor weight is not finite");
+  return out;
+}
+
+}  // namespace vrl::learning

@@ -1,0 +1,97 @@
+#include "vrl/learning/model_file.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include "vrl/core/check.h"
+#include "vrl/core/rng.h"
+
+namespace vrl::learning {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+Model random_model(int K, std::uint64_t seed) {
+  core::Rng rng(seed);
+  Model m;
+  m.basis = GaussianBasis(LearnerParams{}.mu);
+  for (int k = 0; k < K; ++k) {
+    m.basis.add({0.1 * rng.normal(), rng.normal(), 0.05 * rng.normal(), 0.1 * rng.normal()});
+    m.v.push_back(-rng.uniform());
+    m.w.push_back(rng.normal());
+  }
+  return m;
+}
+
+std::string temp_path(const char* name) {
+  return (fs::temp_directory_path() / (std::string("vrl_model_test_") + name)).string();
+}
+
+std::string read_all(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+void write_all(const std::string& p, const std::string& s) {
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f.write(s.data(), static_cast<std::streamsize>(s.size()));
+}
+
+TEST(ModelFile, RoundTripGivesValueAndActionBitForBit) {
+  const auto m = random_model(300, 5);
+  const auto path = temp_path("rt.vrlm");
+  save_model(m, {{"env", "sim"}, {"seed", 5}}, path);
+  const auto loaded = load_model(path);
+  EXPECT_EQ(loaded.header["provenance"]["env"], "sim");
+  ASSERT_EQ(loaded.model.size(), 300);
+  std::vector<double> s1(300), s2(300);
+  core::Rng rng(9);
+  for (int t = 0; t < 100; ++t) {
+    const State s{0.1 * rng.normal(), rng.normal(), 0.05 * rng.normal(), 0.1 * rng.normal()};
+    EXPECT_EQ(value(m, s, s1.data()), value(loaded.model, s, s2.data()));
+    EXPECT_EQ(actor_drive(m, s, s1.data()), actor_drive(loaded.model, s, s2.data()));
+  }
+  fs::remove(path);
+}
+
+std::string load_error(const std::string& path) {
+  try {
+    load_model(path);
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ModelFile, BadFilesNameTheProblem) {
+  const auto path = temp_path("bad.vrlm");
+  save_model(random_model(20, 1), {}, path);
+  const std::string good = read_all(path);
+
+  write_all(path, good.substr(0, good.size() - 100));
+  EXPECT_THAT(load_error(path), HasSubstr("truncated"));
+
+  std::string flipped = good;
+  flipped[flipped.size() - 50] ^= 0x10;
+  write_all(path, flipped);
+  EXPECT_THAT(load_error(path), HasSubstr("checksum mismatch"));
+
+  std::string version = good;
+  version[8] = 7;
+  write_all(path, version);
+  EXPECT_THAT(load_error(path), HasSubstr("format version 7 is not supported"));
+
+  write_all(path, "hello, this is not a model at all");
+  EXPECT_THAT(load_error(path), HasSubstr("not a vrl model file"));
+
+  EXPECT_THAT(load_error(temp_path("missing.vrlm")), HasSubstr("cannot open"));
+  fs::remove(path);
+}
+
+}  // namespace
+}  // namespace vrl::learning

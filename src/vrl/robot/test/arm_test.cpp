@@ -1,0 +1,35 @@
+#include "vrl/robot/arm.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace vrl::robot {
+namespace {
+
+TEST(IdealArm, FollowsSetPointsExactly) {
+  IdealArm arm;
+  arm.activate(0.01);
+  EXPECT_EQ(arm.measure().hand.x_m, 0.01);
+  arm.command({0.02, 1, {0.015, 0.1, 2.0}});
+  EXPECT_EQ(arm.measure().hand.x_m, 0.015);
+  EXPECT_EQ(arm.measure().hand.xddot_m_s2, 2.0);
+  EXPECT_TRUE(arm.measure().valid);
+}
+
+TEST(IdealArm, FaultsOnInvalidOrRepeatedSetPoint) {
+  IdealArm arm;
+  arm.activate(0.0);
+  arm.command({0.02, 5, {0.01, 0, 0}});
+  arm.command({0.04, 5, {0.02, 0, 0}});
+  EXPECT_EQ(arm.state(), ArmState::kFault);
+  EXPECT_EQ(arm.fault(), "set point sequence did not increase");
+  EXPECT_EQ(arm.measure().hand.x_m, 0.01);  // the bad command moved nothing
+  arm.activate(0.0);
+  arm.command({0.02, 1, {std::nan(""), 0, 0}});
+  EXPECT_EQ(arm.state(), ArmState::kFault);
+  EXPECT_FALSE(arm.measure().valid);
+}
+
+}  // namespace
+}  // namespace vrl::robot

@@ -1,0 +1,52 @@
+#include "vrl/tasks/pendulum.h"
+
+#include <cmath>
+
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
+#include "vrl/core/units.h"
+
+namespace vrl::tasks {
+
+AngleIntegrator parse_integrator(const std::string& name) {
+  if (name == "semi_implicit") return AngleIntegrator::kSemiImplicit;
+  if (name == "explicit") return AngleIntegrator::kExplicit;
+  throw core::InputError("config: pendulum.integrator must be \"semi_implicit\" or \"explicit\" (got \"" +
+                         name + "\")");
+}
+
+void validate(const PendulumParams& p) {
+  core::require(p.alpha1 >= 0.0 && p.alpha1 < 1.0, "pendulum.alpha1", "in [0, 1)", p.alpha1);
+  core::require(p.dt_s > 0.0, "pendulum.dt_s", "> 0", p.dt_s);
+  core::require(p.g_m_s2 > 0.0, "pendulum.g_m_s2", "> 0", p.g_m_s2);
+  core::require(p.length_m > 0.0, "pendulum.length_m", "> 0", p.length_m);
+  parse_integrator(p.integrator);
+}
+
+PendulumState step(const PendulumParams& p, AngleIntegrator integrator, const PendulumState& s,
+                   double x_ddot_m_s2) {
+  PendulumState n;
+  n.theta_dot_rad_s =
+      (1.0 - p.alpha1) * s.theta_dot_rad_s +
+      p.g_m_s2 * p.dt_s / p.length_m *
+          (std::sin(s.theta_rad) + x_ddot_m_s2 * std::cos(s.theta_rad) / p.g_m_s2);
+  const double rate =
+      integrator == AngleIntegrator::kSemiImplicit ? n.theta_dot_rad_s : s.theta_dot_rad_s;
+  n.theta_rad = s.theta_rad + p.dt_s * rate;
+  return n;
+}
+
+void validate(const FailureRegion& r) {
+  core::require(r.x_max_m > 0.0, "failure.x_max_m", "> 0", r.x_max_m);
+  core::require(r.theta_max_deg > 0.0 && r.theta_max_deg < 90.0, "failure.theta_max_deg",
+                "in (0, 90)", r.theta_max_deg);
+}
+
+bool failed(const FailureRegion& r, double theta_rad, double x_m) {
+  // a NaN state is a failure too, never a silent success
+  const bool inside = std::abs(x_m) <= r.x_max_m &&
+                      std::abs(theta_rad) <= core::deg_to_rad(r.theta_max_deg);
+  return !inside;
+}
+
+}  // namespace vrl::tasks
