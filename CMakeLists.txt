@@ -47,7 +47,7 @@ function(vrl_test name)
 endfunction()
 
 add_subdirectory(src/vrl)
-add_subdirectory(apps/cli)
+add_subdirectory(apps)
 if(VRL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

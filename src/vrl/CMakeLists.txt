@@ -1,5 +1,6 @@
 # dependencies point one way: core <- learning, tasks, physics <- robot, devices <- envs <- experiment <- apps
-foreach(module core learning tasks physics robot devices envs experiment)
+set(VRL_MODULES "core;learning;tasks;physics;robot;devices;envs;experiment" CACHE STRING "modules to build")
+foreach(module ${VRL_MODULES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -1,0 +1,75 @@
+#pragma once
+// One seeded reset/step interface over every composition of robot, device and task.
+
+#include <cstdint>
+#include <string_view>
+
+#include "vrl/core/rng.h"
+
+namespace vrl::envs {
+
+/// What the learner is given: the estimated state, never a simulator's hidden truth.
+struct Observation {
+  double theta_rad = 0.0;
+  double theta_dot_rad_s = 0.0;
+  double x_m = 0.0;
+  double x_dot_m_s = 0.0;
+};
+
+/// One control period, for traces and the live view.
+struct ControlSample {
+  double t_s = 0.0;          ///< time since the trial started
+  double x_command_m = 0.0;  ///< set point sent to the arm
+  double x_measured_m = 0.0; ///< hand position as measured
+  double theta_rad = 0.0;    ///< pendulum angle as the learner sees it
+};
+
+/// Receives every control period while a decision executes. Must not block.
+class ControlObserver {
+ public:
+  virtual ~ControlObserver() = default;
+  virtual void on_control_step(const ControlSample& sample) = 0;
+};
+
+/// Why a decision's execution stopped.
+enum class StepStatus {
+  kRunning,  ///< the decision period elapsed inside the region
+  kFailed,   ///< the pendulum or the hand left the failure region
+};
+
+struct StepResult {
+  StepStatus status = StepStatus::kRunning;
+  int control_steps = 0;  ///< control periods executed (fewer than a full decision on failure)
+  Observation obs;        ///< the state at the end (the failing state on failure)
+};
+
+/// Timing shared by every environment. The physics step divides the control period and the
+/// control period divides the decision period, exactly.
+struct TimingParams {
+  double physics_dt_s = 0.002;   ///< MuJoCo step where physics is simulated
+  double control_dt_s = 0.02;    ///< set-point period, and the step of eq. (1)
+  double decision_dt_s = 0.1;    ///< one learner decision (one point-to-point move)
+};
+
+/// Throws core::InputError when the periods do not divide exactly.
+void validate(const TimingParams& t);
+
+/// A learning environment. The time limit is the caller's: the environment only reports
+/// failures, so that a time-limit end is never mistaken for one.
+class Env {
+ public:
+  virtual ~Env() = default;
+  virtual std::string_view name() const = 0;
+  /// Starts a trial: theta ~ N(0, theta0_std), theta_dot = 0, hand at rest at x = 0.
+  virtual Observation reset(core::Rng& rng) = 0;
+  /// Executes one decision: a move of u_m from the hand's current target.
+  virtual StepResult step(double u_m, core::Rng& rng) = 0;
+  virtual int control_steps_per_decision() const = 0;
+  virtual double control_dt_s() const = 0;
+  void set_observer(ControlObserver* observer) { observer_ = observer; }
+
+ protected:
+  ControlObserver* observer_ = nullptr;
+};
+
+}  // namespace vrl::envs

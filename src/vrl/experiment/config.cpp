@@ -1,0 +1,52 @@
+#include "vrl/experiment/config.h"
+
+#include <sstream>
+
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
+
+namespace vrl::experiment {
+
+void validate(const Config& c) {
+  if (c.run.env != "sim" && c.run.env != "virtual" && c.run.env != "real") {
+    throw core::InputError("config: run.env must be \"sim\", \"virtual\" or \"real\" (got \"" +
+                           c.run.env + "\")");
+  }
+  core::require(c.run.max_trials >= 1, "run.max_trials", ">= 1", c.run.max_trials);
+  core::require(c.run.success_steps >= 1, "run.success_steps", ">= 1", c.run.success_steps);
+  core::require(c.run.successes_to_stop >= 1, "run.successes_to_stop", ">= 1",
+                c.run.successes_to_stop);
+  core::require(c.run.trace_seconds >= 0.0 && c.run.trace_seconds <= 3600.0, "run.trace_seconds",
+                "in [0, 3600]", c.run.trace_seconds);
+  core::require(c.run.checkpoint_every >= 0, "run.checkpoint_every", ">= 0", c.run.checkpoint_every);
+  core::require(c.run.seed >= 0, "run.seed", ">= 0", static_cast<double>(c.run.seed));
+  learning::validate(c.learner);
+  envs::validate(c.task, c.timing);
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table table;
+  std::string source = "defaults";
+  if (!path.empty()) {
+    table = core::parse_toml_file(path);
+    source = path;
+  }
+  for (const auto& o : overrides) core::apply_override(table, o);
+  if (!overrides.empty()) source += " (with --set)";
+  Config c;
+  core::TomlReader reader(table, source);
+  visit(reader, c);
+  reader.reject_unknown_keys();
+  validate(c);
+  return c;
+}
+
+std::string to_toml(const Config& c) {
+  core::TomlWriter writer;
+  visit(writer, c);
+  std::ostringstream out;
+  out << "# vrl run configuration: every setting, as resolved\n" << writer.table() << "\n";
+  return out.str();
+}
+
+}  // namespace vrl::experiment

@@ -1,0 +1,100 @@
+#pragma once
+// The whole configuration of a run: plain structs with defaults, read and written in one place.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "vrl/envs/env.h"
+#include "vrl/envs/sim_env.h"
+#include "vrl/learning/actor_critic.h"
+
+namespace vrl::experiment {
+
+/// Rewards of eq. (3), on vrl's levels (see docs/paper-notes.md).
+struct RewardParams {
+  double alive = 0.0;     ///< r while inside the region
+  double failure = -1.0;  ///< r on leaving it
+};
+
+/// The trial loop and its stop rule.
+struct RunParams {
+  std::string env = "sim";        ///< "sim", "virtual" or "real"
+  std::int64_t seed = 1;
+  int max_trials = 5000;          ///< stop here if the stop rule was not met
+  int success_steps = 30000;      ///< control steps held for a success (10 min at 20 ms)
+  int successes_to_stop = 6;      ///< stop after this many consecutive successes ("more than five")
+  double trace_seconds = 60.0;    ///< length of the per-step trace of the last trial (Fig. 7)
+  int checkpoint_every = 100;     ///< save the model every this many trials (0: only at the end)
+};
+
+struct Config {
+  RunParams run;
+  RewardParams reward;
+  learning::LearnerParams learner;
+  envs::TaskParams task;
+  envs::TimingParams timing;
+};
+
+/// Lists every field once, for reading (C = Config) and for writing (C = const Config).
+template <class V, class C>
+void visit(V& v, C& c) {
+  v("run.env", c.run.env, "sim | virtual | real");
+  v("run.seed", c.run.seed);
+  v("run.max_trials", c.run.max_trials);
+  v("run.success_steps", c.run.success_steps, "control steps");
+  v("run.successes_to_stop", c.run.successes_to_stop);
+  v("run.trace_seconds", c.run.trace_seconds, "s");
+  v("run.checkpoint_every", c.run.checkpoint_every, "trials");
+  v("reward.alive", c.reward.alive);
+  v("reward.failure", c.reward.failure);
+  auto& l = c.learner;
+  v("learner.mu_theta", l.mu[0], "1/rad");
+  v("learner.mu_theta_dot", l.mu[1], "s/rad");
+  v("learner.mu_x", l.mu[2], "1/m");
+  v("learner.mu_x_dot", l.mu[3], "s/m");
+  v("learner.a_min", l.a_min);
+  v("learner.e_max", l.e_max);
+  v("learner.max_units", l.max_units);
+  v("learner.alpha", l.alpha);
+  v("learner.beta", l.beta);
+  v("learner.lambda", l.lambda);
+  v("learner.gamma", l.gamma, "per decision");
+  v("learner.trace_threshold", l.trace_threshold);
+  v("learner.u_max_m", l.u_max_m, "m");
+  v("learner.u_bias_m", l.u_bias_m, "m");
+  v("learner.sigma_max", l.sigma_max);
+  v("learner.sigmoid", l.sigmoid);
+  v("learner.trace_timing", l.trace_timing);
+  v("learner.actor_trace", l.actor_trace);
+  v("learner.failure_value", l.failure_value);
+  auto& t = c.task;
+  v("pendulum.alpha1", t.pendulum.alpha1);
+  v("pendulum.dt_s", t.pendulum.dt_s, "s");
+  v("pendulum.g_m_s2", t.pendulum.g_m_s2, "m/s^2");
+  v("pendulum.length_m", t.pendulum.length_m, "m");
+  v("pendulum.integrator", t.pendulum.integrator);
+  v("failure.x_max_m", t.failure.x_max_m, "m");
+  v("failure.theta_max_deg", t.failure.theta_max_deg, "deg");
+  v("planner.move_duration_s", t.planner.move_duration_s, "s");
+  v("planner.setpoint_period_s", t.planner.setpoint_period_s, "s");
+  v("task.theta0_std_deg", t.theta0_std_deg, "deg");
+  v("task.accel_sampling", t.accel_sampling);
+  v("timing.physics_dt_s", c.timing.physics_dt_s, "s");
+  v("timing.control_dt_s", c.timing.control_dt_s, "s");
+  v("timing.decision_dt_s", c.timing.decision_dt_s, "s");
+}
+
+/// Throws core::InputError naming the first invalid value.
+void validate(const Config& c);
+
+/// Reads a config: defaults, then the file (if any), then each `key=value` override in order.
+/// Rejects unknown keys, wrong types and out-of-range values with a message naming them.
+Config load_config(const std::string& path, const std::vector<std::string>& overrides);
+
+/// The config as TOML text, every field written, so a run can be repeated from it.
+std::string to_toml(const Config& c);
+
+}  // namespace vrl::experiment

@@ -1,0 +1,69 @@
+#pragma once
+// A learning run: trials on one environment until the stop rule or the trial cap, with every
+// result written to the run's folder as it happens.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "vrl/envs/env.h"
+#include "vrl/experiment/config.h"
+#include "vrl/learning/actor_critic.h"
+
+namespace vrl::experiment {
+
+/// One row of trials.csv.
+struct TrialRecord {
+  int trial = 0;
+  int steps = 0;        ///< control steps held
+  double hold_s = 0.0;  ///< steps times the control period
+  int units_critic = 0;
+  int units_actor = 0;
+  bool success = false;
+};
+
+/// What the run did, as written to summary.json.
+struct RunSummary {
+  bool reached = false;     ///< the stop rule was met
+  bool interrupted = false; ///< stopped by the user before the end
+  int trials = 0;
+  int first_success = 0;    ///< 0 when no trial succeeded
+  int units_critic = 0;
+  int units_actor = 0;
+  bool unit_cap_reached = false;
+  std::int64_t steps = 0;   ///< control steps over all trials
+  double best_hold_s = 0.0;
+  double wall_s = 0.0;      ///< the one field that is not reproducible
+  nlohmann::json to_json(const Config& c, const nlohmann::json& init) const;
+};
+
+/// Called between trials and, for the live view, every decision. Must not block.
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void on_trial(const TrialRecord& record, const RunSummary& so_far) = 0;
+  virtual void on_decision(int /*trial*/, const envs::Observation& /*obs*/,
+                           const learning::Decision& /*d*/) {}
+};
+
+struct RunOptions {
+  std::string out_dir;            ///< where the run's files go; created if absent
+  std::string init_model;         ///< model file to continue from; empty for a fresh learner
+  RunObserver* observer = nullptr;
+  envs::ControlObserver* control_observer = nullptr;  ///< every control period (live view)
+  const std::atomic<bool>* stop = nullptr;            ///< set asynchronously to end the run
+};
+
+/// The environment a config names. Throws core::InputError for one that cannot be built.
+std::unique_ptr<envs::Env> make_env(const Config& c);
+
+/// Runs the trials and writes, in out_dir: config.toml (the resolved config), trials.csv
+/// (one row per trial, flushed as it ends), model.vrlm (at checkpoints and the end),
+/// trace.csv (the first trace_seconds of the last trial) and summary.json.
+/// Throws core::InputError if out_dir cannot be written or the initial model is bad.
+RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& options);
+
+}  // namespace vrl::experiment
