@@ -1,0 +1,21 @@
+# MuJoCo stays private: only arm_world.cpp includes it; the public header is MuJoCo-free.
+# Debian's mujoco target lists /usr/include/libqhull_r/, which may be absent; CMake rejects
+# missing interface include paths, so keep only those that exist.
+get_target_property(_vrl_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+if(_vrl_mj_inc)
+  set(_vrl_mj_keep)
+  foreach(_dir ${_vrl_mj_inc})
+    if(EXISTS ${_dir})
+      list(APPEND _vrl_mj_keep ${_dir})
+    endif()
+  endforeach()
+  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_vrl_mj_keep}")
+endif()
+
+add_library(vrl_physics arm_world.cpp)
+add_library(vrl::physics ALIAS vrl_physics)
+target_link_libraries(vrl_physics PUBLIC vrl::core PRIVATE mujoco::mujoco fmt::fmt)
+target_compile_definitions(vrl_physics PRIVATE VRL_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+
+vrl_test(physics_test test/servo_test.cpp test/pole_test.cpp test/params_test.cpp
+         test/alloc_test.cpp LIBS vrl::physics)
