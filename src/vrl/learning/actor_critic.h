@@ -42,9 +42,9 @@ struct LearnerParams {
   double alpha = 0.3;       ///< actor learning rate
   double beta = 0.3;        ///< critic learning rate
   double lambda = 0.8;      ///< trace decay per decision
-  double gamma = 0.95;      ///< discount per decision
+  double gamma = 0.98;      ///< discount per decision
   double trace_threshold = 0.8;  ///< b_k at or above this replaces the trace (eqs. 7, 10)
-  double u_max_m = 0.01;    ///< largest move of one decision, metres
+  double u_max_m = 0.02;    ///< largest move of one decision, metres
   double u_bias_m = 0.0;    ///< u_b of eq. (8), metres
   double sigma_max = 1.0;   ///< sigma = min(sigma_max, max(0, -V)) (eq. 11 prints 1)
   std::string sigmoid = "tanh";  ///< "tanh", "logistic" (2/(1+e^-z)-1, slope 1/2) or "atan"

@@ -56,8 +56,9 @@ TEST(SimEnv, PendulumFollowsEq1DrivenByThePlan) {
     const double a = (m.at(0.02 * (i + 1)).xdot_m_s - m.at(0.02 * i).xdot_m_s) / 0.02;
     s = tasks::step(task.pendulum, tasks::AngleIntegrator::kSemiImplicit, s, a);
   }
-  EXPECT_DOUBLE_EQ(r.obs.theta_rad, s.theta_rad);
-  EXPECT_DOUBLE_EQ(r.obs.theta_dot_rad_s, s.theta_dot_rad_s);
+  // only the rounding of the accumulated time may differ
+  EXPECT_NEAR(r.obs.theta_rad, s.theta_rad, 1e-15);
+  EXPECT_NEAR(r.obs.theta_dot_rad_s, s.theta_dot_rad_s, 1e-15);
 }
 
 TEST(SimEnv, FailsWhenTheHandLeavesTheRegion) {

@@ -1,0 +1,138 @@
+#include "vrl/experiment/learn.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "vrl/core/check.h"
+#include "vrl/learning/model_file.h"
+
+namespace vrl::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vrl_learn_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+Config small(int trials) {
+  Config c;
+  c.run.max_trials = trials;
+  c.run.trace_seconds = 5.0;
+  return c;
+}
+
+RunSummary run(const Config& c, const fs::path& dir, const std::string& init = "") {
+  auto env = make_env(c);
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.init_model = init;
+  return run_learning(c, *env, o);
+}
+
+TEST(Learn, WritesEveryFile) {
+  const auto dir = fresh_dir("files");
+  const auto s = run(small(40), dir);
+  EXPECT_EQ(s.trials, 40);
+  for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "summary.json", "trace.csv"}) {
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  }
+  const auto summary = nlohmann::json::parse(slurp(dir / "summary.json"));
+  for (const char* k : {"reached", "trials", "first_success", "units_critic", "units_actor", "steps",
+                        "wall_s", "seed"}) {
+    EXPECT_TRUE(summary.contains(k)) << k;
+  }
+  EXPECT_EQ(summary["trials"], 40);
+  // one header and one row per trial
+  const auto csv = slurp(dir / "trials.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 41);
+  EXPECT_THAT(csv, HasSubstr("trial,steps,hold_s,units_critic,units_actor,success\n1,"));
+  // the resolved config reproduces the run
+  const auto again = load_config((dir / "config.toml").string(), {});
+  EXPECT_EQ(to_toml(again), to_toml(small(40)));
+  fs::remove_all(dir);
+}
+
+TEST(Learn, SameSeedSameFilesBitForBit) {
+  const auto a = fresh_dir("det_a"), b = fresh_dir("det_b"), c = fresh_dir("det_c");
+  auto cfg = small(150);
+  run(cfg, a);
+  run(cfg, b);
+  for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "trace.csv"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+  auto sa = nlohmann::json::parse(slurp(a / "summary.json"));
+  auto sb = nlohmann::json::parse(slurp(b / "summary.json"));
+  sa.erase("wall_s");  // a measurement of the machine, not of the run
+  sb.erase("wall_s");
+  EXPECT_EQ(sa, sb);
+  cfg.run.seed = 2;
+  run(cfg, c);
+  EXPECT_NE(slurp(a / "trials.csv"), slurp(c / "trials.csv"));
+  for (const auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+TEST(Learn, ContinuesFromAModelAndRecordsWhereItCameFrom) {
+  const auto a = fresh_dir("init_a"), b = fresh_dir("init_b");
+  const auto first = run(small(60), a);
+  const auto second = run(small(5), b, (a / "model.vrlm").string());
+  EXPECT_GE(second.units_critic, first.units_critic);
+  const auto summary = nlohmann::json::parse(slurp(b / "summary.json"));
+  EXPECT_EQ(summary["init_model"]["path"], (a / "model.vrlm").string());
+  EXPECT_EQ(summary["init_model"]["units"], first.units_critic);
+  EXPECT_EQ(summary["init_model"]["provenance"]["env"], "sim");
+  const auto model = learning::load_model((b / "model.vrlm").string());
+  EXPECT_EQ(model.header["provenance"]["init_model"]["path"], (a / "model.vrlm").string());
+  for (const auto& d : {a, b}) fs::remove_all(d);
+}
+
+TEST(Learn, UnwritableOutputFolderIsAClearError) {
+  if (geteuid() == 0) {
+    // root writes anywhere; a path under a regular file cannot be created by anyone
+    const auto file = fresh_dir("plainfile");
+    std::ofstream(file) << "x";
+    EXPECT_THAT([&] { run(small(1), file / "sub"); },
+                ::testing::ThrowsMessage<core::InputError>(HasSubstr("cannot create it")));
+    fs::remove(file);
+  } else {
+    EXPECT_THAT([&] { run(small(1), "/proc/vrl-out"); },
+                ::testing::ThrowsMessage<core::InputError>(HasSubstr("output folder '/proc/vrl-out'")));
+  }
+}
+
+TEST(Learn, TruncatedInitialModelIsAClearError) {
+  const auto a = fresh_dir("trunc");
+  run(small(30), a);
+  const auto model = slurp(a / "model.vrlm");
+  std::ofstream(a / "bad.vrlm", std::ios::binary) << model.substr(0, model.size() / 2);
+  EXPECT_THAT([&] { run(small(1), a / "out", (a / "bad.vrlm").string()); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("truncated")));
+  fs::remove_all(a);
+}
+
+TEST(Learn, TraceHoldsTheFirstSecondsOfTheLastTrial) {
+  const auto dir = fresh_dir("trace");
+  auto cfg = small(20);
+  cfg.run.trace_seconds = 0.5;
+  run(cfg, dir);
+  const auto trace = slurp(dir / "trace.csv");
+  EXPECT_THAT(trace, HasSubstr("t_s,x_command_m,x_measured_m,theta_deg\n0.02,"));
+  EXPECT_LE(std::count(trace.begin(), trace.end(), '\n'), 1 + 25);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace vrl::experiment
