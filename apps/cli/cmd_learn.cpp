@@ -1,0 +1,69 @@
+// vrl learn: one learning run on one environment.
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "progress.h"
+#include "vrl/experiment/config.h"
+#include "vrl/experiment/learn.h"
+
+namespace vrl::cli {
+namespace {
+
+struct LearnArgs {
+  std::string env;
+  std::int64_t seed = -1;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out;
+  int max_trials = 0;
+  std::string init;
+  bool quiet = false;
+};
+
+int run_learn(const LearnArgs& a) {
+  std::vector<std::string> overrides = a.sets;
+  if (!a.env.empty()) overrides.push_back("run.env=\"" + a.env + "\"");
+  if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
+  if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
+  const auto config = experiment::load_config(a.config, overrides);
+  auto env = experiment::make_env(config);
+  ProgressLine progress(fmt::format("[{} seed {}] ", config.run.env, config.run.seed),
+                        config.run.max_trials);
+  experiment::RunOptions opt;
+  opt.out_dir = a.out;
+  opt.init_model = a.init;
+  opt.observer = a.quiet ? nullptr : &progress;
+  opt.stop = &g_stop;
+  const auto s = experiment::run_learning(config, *env, opt);
+  progress.finish();
+  std::printf("%s after %d trials (first success: %s), %d units, %.1f s; results in %s\n",
+              s.reached ? "stop rule met" : (s.interrupted ? "interrupted" : "trial cap reached"),
+              s.trials, s.first_success ? std::to_string(s.first_success).c_str() : "none",
+              s.units_critic, s.wall_s, a.out.c_str());
+  return s.interrupted ? 130 : 0;
+}
+
+}  // namespace
+
+void add_learn_command(CLI::App& app, std::vector<Command>& out) {
+  auto args = std::make_shared<LearnArgs>();
+  auto* cmd = app.add_subcommand("learn", "learn on one environment until the stop rule or the trial cap");
+  cmd->add_option("--env", args->env, "sim | virtual | real (default: the config's run.env)");
+  cmd->add_option("--seed", args->seed, "random seed (default: the config's run.seed)");
+  cmd->add_option("--config", args->config, "TOML config file (default: built-in paper settings)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--set", args->sets, "override one setting, key=value (repeatable)");
+  cmd->add_option("--out", args->out, "output folder")->required();
+  cmd->add_option("--max-trials", args->max_trials, "trial cap");
+  cmd->add_option("--init", args->init, "continue from this model file (a run folder's model.vrlm)");
+  cmd->add_flag("--quiet", args->quiet, "no progress line");
+  out.push_back({cmd, [args] { return run_learn(*args); }});
+}
+
+}  // namespace vrl::cli

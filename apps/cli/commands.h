@@ -1,0 +1,22 @@
+#pragma once
+// Each subcommand lives in its own file and registers itself here; main() runs the one parsed.
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <functional>
+#include <vector>
+
+namespace vrl::cli {
+
+/// Set by SIGINT/SIGTERM; long commands end cleanly when it turns true.
+extern std::atomic<bool> g_stop;
+
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+void add_learn_command(CLI::App& app, std::vector<Command>& out);
+
+}  // namespace vrl::cli

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Sets up, builds, and runs the whole test suite. With VRL_SANITIZE=1 it builds into
+# build-asan with AddressSanitizer and UBSan instead.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+if [ "${VRL_SANITIZE:-0}" = 1 ]; then
+  export VRL_BUILD_DIR=build-asan
+  bash scripts/build.sh -DVRL_SANITIZE=ON -DVRL_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
+else
+  bash scripts/build.sh
+fi
+cd "${VRL_BUILD_DIR:-build}"
+ctest --output-on-failure -j"$(nproc)" --timeout 600
