@@ -35,6 +35,7 @@ class ControlObserver {
 enum class StepStatus {
   kRunning,  ///< the decision period elapsed inside the region
   kFailed,   ///< the pendulum or the hand left the failure region
+  kFault,    ///< a sensor or the arm became unusable; the trial is void, nothing is learned
 };
 
 struct StepResult {
@@ -46,7 +47,7 @@ struct StepResult {
 /// Timing shared by every environment. The physics step divides the control period and the
 /// control period divides the decision period, exactly.
 struct TimingParams {
-  double physics_dt_s = 0.002;   ///< MuJoCo step where physics is simulated
+  double physics_dt_s = 0.001;   ///< MuJoCo step where physics is simulated
   double control_dt_s = 0.02;    ///< set-point period, and the step of eq. (1)
   double decision_dt_s = 0.1;    ///< one learner decision (one point-to-point move)
 };

@@ -22,6 +22,7 @@ void validate(const Config& c) {
   core::require(c.run.seed >= 0, "run.seed", ">= 0", static_cast<double>(c.run.seed));
   learning::validate(c.learner);
   envs::validate(c.task, c.timing);
+  envs::validate(c.hardware, c.timing);
 }
 
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
@@ -43,7 +44,8 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
 
 std::string to_toml(const Config& c) {
   core::TomlWriter writer;
-  visit(writer, c);
+  Config copy = c;  // the hardware visitors take non-const structs
+  visit(writer, copy);
   std::ostringstream out;
   out << "# vrl run configuration: every setting, as resolved\n" << writer.table() << "\n";
   return out.str();

@@ -7,6 +7,7 @@
 
 #include <toml++/toml.h>
 
+#include "vrl/envs/arm_envs.h"
 #include "vrl/envs/env.h"
 #include "vrl/envs/sim_env.h"
 #include "vrl/learning/actor_critic.h"
@@ -36,6 +37,7 @@ struct Config {
   learning::LearnerParams learner;
   envs::TaskParams task;
   envs::TimingParams timing;
+  envs::HardwareParams hardware;
 };
 
 /// Lists every field once, for reading (C = Config) and for writing (C = const Config).
@@ -85,6 +87,25 @@ void visit(V& v, C& c) {
   v("timing.physics_dt_s", c.timing.physics_dt_s, "s");
   v("timing.control_dt_s", c.timing.control_dt_s, "s");
   v("timing.decision_dt_s", c.timing.decision_dt_s, "s");
+  auto& hw = c.hardware;
+  v("hardware.warmup_s", hw.warmup_s, "s");
+  v("arm.model_path", hw.arm.model_path, "MJCF file; empty = the bundled model");
+  v("arm.hand_height_m", hw.arm.hand_height_m, "m");
+  v("servo.bandwidth_hz", hw.arm.servo.bandwidth_hz, "Hz");
+  v("servo.damping_ratio", hw.arm.servo.damping_ratio);
+  v("servo.command_delay_s", hw.arm.servo.command_delay_s, "s");
+  v("servo.tracking_gain_error", hw.arm.servo.tracking_gain_error, "fraction");
+  v("servo.feedforward_gain", hw.arm.servo.feedforward_gain);
+  v("servo.extrapolate_max_s", hw.arm.servo.extrapolate_max_s, "s");
+  v("pole.length_m", hw.arm.pole.length_m, "m, hinge to centre of mass");
+  v("pole.mass_kg", hw.arm.pole.mass_kg, "kg");
+  v("pole.rod_inertia_kgm2", hw.arm.pole.rod_inertia_kgm2, "kg m^2 about the centre of mass");
+  v("pole.hinge_damping_Nms", hw.arm.pole.hinge_damping_Nms, "N m s");
+  v("pole.hinge_friction_Nm", hw.arm.pole.hinge_friction_Nm, "N m");
+  devices::visit(v, hw.device);
+  devices::visit(v, hw.tracker);
+  devices::visit(v, hw.hand_estimator);
+  devices::visit(v, hw.pendulum_estimator);
 }
 
 /// Throws core::InputError naming the first invalid value.

@@ -66,6 +66,13 @@ class TraceRecorder final : public envs::ControlObserver {
   envs::ControlObserver* next_;
 };
 
+constexpr int kMaxFaultsInARow = 10;
+
+std::string fault_reason(const envs::Env& env) {
+  if (const auto* a = dynamic_cast<const envs::ArmEnvBase*>(&env)) return a->fault();
+  return "the environment reported a fault";
+}
+
 learning::State to_state(const envs::Observation& o) {
   return {o.theta_rad, o.theta_dot_rad_s, o.x_m, o.x_dot_m_s};
 }
@@ -89,12 +96,16 @@ nlohmann::json RunSummary::to_json(const Config& c, const nlohmann::json& init) 
       {"stop_rule", fmt::format("{} consecutive successes of {} steps", c.run.successes_to_stop,
                                 c.run.success_steps)},
       {"init_model", init},
+      {"faults", faults},
+      {"aborted", aborted.empty() ? nlohmann::json(nullptr) : nlohmann::json(aborted)},
       {"format", "vrl-summary/1"},
   };
 }
 
 std::unique_ptr<envs::Env> make_env(const Config& c) {
   if (c.run.env == "sim") return std::make_unique<envs::SimEnv>(c.task, c.timing);
+  if (c.run.env == "virtual") return std::make_unique<envs::VirtualEnv>(c.task, c.timing, c.hardware);
+  if (c.run.env == "real") return std::make_unique<envs::RealEnv>(c.task, c.timing, c.hardware);
   throw core::InputError(fmt::format("environment '{}' is not available in this build", c.run.env));
 }
 
@@ -118,7 +129,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   write_atomically(dir / "config.toml", to_toml(c));
   std::ofstream trials_csv(dir / "trials.csv", std::ios::trunc);
   if (!trials_csv) throw core::InputError(fmt::format("cannot write '{}'", (dir / "trials.csv").string()));
-  trials_csv << "trial,steps,hold_s,units_critic,units_actor,success\n";
+  trials_csv << "trial,steps,hold_s,units_critic,units_actor,success,end\n";
 
   // separate streams, so that changing the environment does not change exploration
   core::Rng master(static_cast<std::uint64_t>(c.run.seed));
@@ -136,6 +147,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
 
   RunSummary sum;
   int streak = 0;
+  int faults_in_a_row = 0;
   bool cap_warned = false;
   while (sum.trials < c.run.max_trials && !sum.reached) {
     if (options.stop != nullptr && options.stop->load()) {
@@ -149,6 +161,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     double reward = c.reward.alive;
     int steps = 0;
     bool failed = false;
+    bool fault = false;
     while (steps < c.run.success_steps) {
       const auto d = learner.decide(to_state(obs), reward, learner_rng);
       if (options.observer != nullptr) options.observer->on_decision(trial, obs, d);
@@ -160,18 +173,26 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
         failed = true;
         break;
       }
+      if (r.status == envs::StepStatus::kFault) {
+        // a void trial: the data cannot be trusted, so nothing is learned from it
+        learner.end_time_limit();
+        fault = true;
+        break;
+      }
       reward = c.reward.alive;
     }
-    if (!failed) learner.end_time_limit();
+    if (!failed && !fault) learner.end_time_limit();
 
     TrialRecord rec;
     rec.trial = trial;
     rec.steps = std::min(steps, c.run.success_steps);
     rec.hold_s = rec.steps * dt;
     rec.units_critic = rec.units_actor = learner.model().size();
-    rec.success = !failed;
-    trials_csv << fmt::format("{},{},{:.2f},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
-                              rec.units_critic, rec.units_actor, rec.success ? 1 : 0);
+    rec.success = !failed && !fault;
+    rec.fault = fault;
+    trials_csv << fmt::format("{},{},{:.2f},{},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
+                              rec.units_critic, rec.units_actor, rec.success ? 1 : 0,
+                              fault ? "fault" : (failed ? "failure" : "success"));
     trials_csv.flush();
 
     sum.trials = trial;
@@ -180,6 +201,8 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     sum.units_critic = sum.units_actor = rec.units_critic;
     if (rec.success && sum.first_success == 0) sum.first_success = trial;
     streak = rec.success ? streak + 1 : 0;
+    faults_in_a_row = fault ? faults_in_a_row + 1 : 0;
+    sum.faults += fault ? 1 : 0;
     sum.reached = streak >= c.run.successes_to_stop;
     sum.unit_cap_reached = learner.unit_cap_reached();
     if (sum.unit_cap_reached && !cap_warned) {
@@ -188,6 +211,10 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
       cap_warned = true;
     }
     if (options.observer != nullptr) options.observer->on_trial(rec, sum);
+    if (faults_in_a_row >= kMaxFaultsInARow) {
+      sum.aborted = fmt::format("{} trials in a row were void: {}", faults_in_a_row, fault_reason(env));
+      break;
+    }
     if (c.run.checkpoint_every > 0 && trial % c.run.checkpoint_every == 0) {
       learning::save_model(learner.model(), provenance(sum), (dir / "model.vrlm").string());
     }

@@ -23,6 +23,7 @@ struct TrialRecord {
   int units_critic = 0;
   int units_actor = 0;
   bool success = false;
+  bool fault = false;  ///< void trial: a sensor or the arm became unusable
 };
 
 /// What the run did, as written to summary.json.
@@ -36,6 +37,8 @@ struct RunSummary {
   bool unit_cap_reached = false;
   std::int64_t steps = 0;   ///< control steps over all trials
   double best_hold_s = 0.0;
+  int faults = 0;           ///< void trials
+  std::string aborted;      ///< why the run stopped early (e.g. persistent sensor faults)
   double wall_s = 0.0;      ///< the one field that is not reproducible
   nlohmann::json to_json(const Config& c, const nlohmann::json& init) const;
 };

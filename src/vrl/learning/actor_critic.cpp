@@ -235,9 +235,15 @@ void ActorCritic::end_failure(double reward, const State& failing_state) {
       e_c_[k] = apply_rule(0.0, bk, 1.0);
       e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
     }
-  } else if (model_.size() > 0) {
-    // as printed, the failing state enters the traces before the error is applied
-    model_.basis.evaluate(failing_state, b);
+  } else {
+    // as printed: the error of t_n allocates at s(t_n), the failing state, which then enters
+    // the traces before the error is applied
+    for (double x : failing_state) VRL_CHECK(std::isfinite(x));
+    auto eval = model_.basis.evaluate(failing_state, b);
+    if (std::abs(delta) > params_.e_max && eval.max_activation < params_.a_min &&
+        try_add_unit(failing_state)) {
+      model_.basis.evaluate(failing_state, b);
+    }
     accumulate_traces(b, actor_scale_prev, 0);
   }
   learn(delta);

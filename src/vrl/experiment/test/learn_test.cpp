@@ -59,7 +59,7 @@ TEST(Learn, WritesEveryFile) {
   // one header and one row per trial
   const auto csv = slurp(dir / "trials.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 41);
-  EXPECT_THAT(csv, HasSubstr("trial,steps,hold_s,units_critic,units_actor,success\n1,"));
+  EXPECT_THAT(csv, HasSubstr("trial,steps,hold_s,units_critic,units_actor,success,end\n1,"));
   // the resolved config reproduces the run
   const auto again = load_config((dir / "config.toml").string(), {});
   EXPECT_EQ(to_toml(again), to_toml(small(40)));

@@ -1,0 +1,173 @@
+#include "vrl/envs/arm_envs.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
+#include "vrl/core/units.h"
+
+namespace vrl::envs {
+namespace {
+
+physics::ArmParams arm_params(const HardwareParams& hw, const TimingParams& t, bool with_pole) {
+  physics::ArmParams a = hw.arm;
+  a.timestep_s = t.physics_dt_s;
+  a.pole.enabled = with_pole;
+  if (a.model_path.empty()) a.model_path = physics::bundled_model_path(with_pole);
+  return a;
+}
+
+}  // namespace
+
+void validate(const HardwareParams& p, const TimingParams& t) {
+  validate(t);
+  physics::validate(arm_params(p, t, p.arm.pole.enabled));
+  devices::validate(p.device);
+  devices::validate(p.tracker);
+  devices::validate(p.hand_estimator);
+  devices::validate(p.pendulum_estimator);
+  core::require(p.warmup_s >= 0.0 && p.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", p.warmup_s);
+}
+
+ArmEnvBase::ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                       bool with_pole)
+    : task_(task),
+      timing_(timing),
+      hw_(hw),
+      world_((validate(task, timing), validate(hw, timing), arm_params(hw, timing, with_pole))),
+      steps_per_decision_(core::steps_per(timing.control_dt_s, timing.decision_dt_s)),
+      physics_per_control_(core::steps_per(timing.physics_dt_s, timing.control_dt_s)) {
+  const double reach = std::min(-world_.hand_x_min_m(), world_.hand_x_max_m());
+  if (task.failure.x_max_m > reach) {
+    throw core::InputError("config: failure.x_max_m (" + std::to_string(task.failure.x_max_m) +
+                           " m) exceeds the arm's reach about x = 0 (" + std::to_string(reach) + " m)");
+  }
+}
+
+Observation ArmEnvBase::reset(core::Rng& rng) {
+  const double theta0 = core::deg_to_rad(task_.theta0_std_deg) * rng.normal();
+  world_.reset(0.0, theta0);
+  world_.command_hand(0.0);
+  move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, task_.planner.move_duration_s);
+  t_in_move_s_ = 0.0;
+  fault_.clear();
+  begin(theta0, rng);
+  // the sensors run on the held pose before release, so the first estimate is valid
+  const double dt = timing_.control_dt_s;
+  const int periods = std::max(1, static_cast<int>(std::lround(hw_.warmup_s / dt)));
+  double x_meas = 0.0;
+  for (int p = periods; p > 0; --p) {
+    const double t0 = -p * dt;
+    for (int k = 1; k <= physics_per_control_; ++k) sense(t0 + k * timing_.physics_dt_s, rng);
+    obs_valid_ = measure(t0 + dt, obs_, x_meas);
+  }
+  t_s_ = 0.0;
+  if (!obs_valid_) {
+    throw core::InputError(std::string(name()) + " environment: no valid measurement after the " +
+                           std::to_string(hw_.warmup_s) +
+                           " s warm-up; raise hardware.warmup_s or the sensor rate");
+  }
+  return obs_;
+}
+
+StepResult ArmEnvBase::step(double u_m, core::Rng& rng) {
+  StepResult r;
+  // never command the arm from an invalid measurement or a non-finite action
+  if (!obs_valid_ || !std::isfinite(u_m)) {
+    fault_ = !obs_valid_ ? "measurement invalid before the decision" : "action is not finite";
+    r.status = StepStatus::kFault;
+    r.obs = obs_;
+    return r;
+  }
+  const auto start = move_.at(t_in_move_s_);
+  move_ = robot::MinJerkMove(start, start.x_m + u_m, task_.planner.move_duration_s);
+  t_in_move_s_ = 0.0;
+  const double dt = timing_.control_dt_s;
+  const double h = timing_.physics_dt_s;
+  for (int i = 0; i < steps_per_decision_; ++i) {
+    // the controller interpolates linearly between 20 ms set points: from the plan now to the
+    // plan at the end of the period (a quadratic extrapolation would overshoot each move)
+    const auto sp = move_.at(t_in_move_s_);
+    const double x_next = move_.at(t_in_move_s_ + dt).x_m;
+    world_.command_hand(sp.x_m, (x_next - sp.x_m) / dt, 0.0);
+    for (int k = 0; k < physics_per_control_; ++k) {
+      world_.step(h);
+      sense(t_s_ + (k + 1) * h, rng);
+    }
+    t_in_move_s_ += dt;
+    t_s_ += dt;
+    double x_meas = 0.0;
+    obs_valid_ = measure(t_s_, obs_, x_meas);
+    ++r.control_steps;
+    if (observer_ != nullptr) observer_->on_control_step({t_s_, sp.x_m, x_meas, obs_.theta_rad});
+    if (!obs_valid_) {
+      fault_ = "measurement became invalid (sensor stale or dropped out)";
+      r.status = StepStatus::kFault;
+      break;
+    }
+    if (tasks::failed(task_.failure, obs_.theta_rad, obs_.x_m)) {
+      r.status = StepStatus::kFailed;
+      break;
+    }
+  }
+  r.obs = obs_;
+  return r;
+}
+
+VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw)
+    : ArmEnvBase(task, timing, hw, false),
+      integrator_(tasks::parse_integrator(task.pendulum.integrator)),
+      device_(hw.device),
+      hand_(hw.hand_estimator) {}
+
+void VirtualEnv::begin(double theta0_rad, core::Rng&) {
+  pendulum_ = {theta0_rad, 0.0};
+  // a trial restarts simulated time, so the device restarts its schedule
+  device_.deactivate();
+  device_.configure();
+  device_.activate();
+  hand_.reset();
+}
+
+void VirtualEnv::sense(double t_s, core::Rng& rng) {
+  device_.sample(t_s, world_.hand_x_m(), 0.0, world_.hand_z_m(), rng);
+}
+
+bool VirtualEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
+  hand_.update(t_s, device_.latest(t_s));
+  const auto e = hand_.estimate(t_s);
+  if (!e.valid) return false;
+  // virtual space: eq. (1) driven by the measured hand; t = 0 is the trial's first state
+  if (t_s > 0.0) pendulum_ = tasks::step(task_.pendulum, integrator_, pendulum_, e.x_ddot_m_s2);
+  obs = {pendulum_.theta_rad, pendulum_.theta_dot_rad_s, e.x_m, e.x_dot_m_s};
+  x_measured_m = e.x_m;
+  return true;
+}
+
+RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw)
+    : ArmEnvBase(task, timing, hw, true), tracker_(hw.tracker), estimator_(hw.pendulum_estimator) {}
+
+void RealEnv::begin(double, core::Rng&) {
+  tracker_.deactivate();
+  tracker_.configure();
+  tracker_.activate();
+  estimator_.reset();
+}
+
+void RealEnv::sense(double t_s, core::Rng& rng) {
+  const auto hand = world_.marker_position(physics::Marker::kHand);
+  const auto tip = world_.marker_position(physics::Marker::kPoleTip);
+  tracker_.sample(t_s, {hand, tip}, rng);
+  while (tracker_.poll(t_s, frame_)) estimator_.update(frame_);
+}
+
+bool RealEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
+  const auto e = estimator_.estimate(t_s);
+  if (!e.valid) return false;
+  obs = {e.theta_rad, e.theta_dot_rad_s, e.x_m, e.x_dot_m_s};
+  x_measured_m = e.x_m;
+  return true;
+}
+
+}  // namespace vrl::envs

@@ -1,0 +1,138 @@
+#include "vrl/envs/arm_envs.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "vrl/core/check.h"
+#include "vrl/core/units.h"
+
+namespace vrl::envs {
+namespace {
+
+using ::testing::HasSubstr;
+
+TaskParams still_task() {
+  TaskParams t;
+  t.theta0_std_deg = 0.0;
+  return t;
+}
+
+TEST(VirtualEnv, HandReachesTheMoveTargetThroughTheServo) {
+  VirtualEnv env(still_task(), {}, {});
+  core::Rng rng(1);
+  env.reset(rng);
+  StepResult r = env.step(0.01, rng);
+  for (int i = 0; i < 4; ++i) r = env.step(0.0, rng);  // hold for 0.4 s
+  EXPECT_EQ(r.status, StepStatus::kRunning);
+  // measured through the device: within its noise and resolution of the 1 cm target
+  EXPECT_NEAR(r.obs.x_m, 0.01, 2e-4);
+  EXPECT_NEAR(r.obs.x_dot_m_s, 0.0, 0.01);
+}
+
+TEST(VirtualEnv, ArmLagDelaysTheHandBehindThePlan) {
+  // with the servo's delay and finite bandwidth the hand is still moving when the 100 ms move
+  // of the plan has ended, unlike the ideal robot of `sim`
+  VirtualEnv env(still_task(), {}, {});
+  core::Rng rng(1);
+  env.reset(rng);
+  const auto r = env.step(0.02, rng);
+  EXPECT_LT(r.obs.x_m, 0.02 - 1e-3);
+  EXPECT_GT(r.obs.x_dot_m_s, 0.02);
+}
+
+TEST(VirtualEnv, PendulumIsEq1DrivenByTheMeasuredHand) {
+  // at rest with the hand still and theta0 = 0 the virtual pendulum stays upright
+  VirtualEnv env(still_task(), {}, {});
+  core::Rng rng(2);
+  env.reset(rng);
+  StepResult r;
+  for (int i = 0; i < 5; ++i) r = env.step(0.0, rng);
+  EXPECT_LT(std::abs(r.obs.theta_rad), 1e-3);  // only device noise drives it
+  // a move to +x tilts the pendulum to theta > 0 first (positive acceleration raises theta)
+  VirtualEnv env2(still_task(), {}, {});
+  env2.reset(rng);
+  const auto r2 = env2.step(0.02, rng);
+  EXPECT_GT(r2.obs.theta_dot_rad_s, 0.0);
+}
+
+TEST(RealEnv, EstimatedStateTracksTheTruePole) {
+  TaskParams task;
+  task.theta0_std_deg = 2.0;
+  RealEnv env(task, {}, {});
+  core::Rng rng(5);
+  double worst = 0.0;
+  for (int trial = 0; trial < 3; ++trial) {
+    env.reset(rng);
+    for (int i = 0; i < 8; ++i) {
+      const auto r = env.step(0.0, rng);
+      worst = std::max(worst, std::abs(r.obs.theta_rad - env.true_theta_rad()));
+      if (r.status != StepStatus::kRunning) break;
+    }
+  }
+  EXPECT_LT(worst, core::deg_to_rad(0.5));
+}
+
+TEST(RealEnv, UncontrolledPoleFallsAtTheSmallAngleRate) {
+  // the MuJoCo pole, seen through the tracker, leaves the 12 degree region in about the time
+  // eq. (1) predicts from 1 degree: theta(t) ~ theta0 cosh(sqrt(g/l) t) gives ~0.95 s
+  TaskParams task = still_task();
+  RealEnv env(task, {}, {});
+  core::Rng rng(1);
+  env.reset(rng);
+  // tilt by a first small move, then hold still
+  int steps = 0;
+  StepResult r = env.step(-0.004, rng);
+  steps += r.control_steps;
+  while (r.status == StepStatus::kRunning && steps < 500) {
+    r = env.step(0.0, rng);
+    steps += r.control_steps;
+  }
+  EXPECT_EQ(r.status, StepStatus::kFailed);
+  EXPECT_GT(steps * 0.02, 0.5);
+  EXPECT_LT(steps * 0.02, 3.0);
+}
+
+TEST(ArmEnvs, BadHardwareParamsAreClearErrors) {
+  HardwareParams hw;
+  hw.arm.pole.mass_kg = -1.0;
+  EXPECT_THAT([&] { RealEnv env(still_task(), {}, hw); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("pole.mass_kg must be > 0")));
+  hw = {};
+  hw.tracker.rate_hz = 0.0;
+  EXPECT_THAT([&] { RealEnv env(still_task(), {}, hw); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("tracker.rate_hz must be > 0")));
+  hw = {};
+  hw.arm.model_path = "/no/such/model.xml";
+  EXPECT_THAT([&] { VirtualEnv env(still_task(), {}, hw); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("/no/such/model.xml")));
+}
+
+TEST(ArmEnvs, NoCommandFromAnInvalidAction) {
+  VirtualEnv env(still_task(), {}, {});
+  core::Rng rng(1);
+  env.reset(rng);
+  const auto r = env.step(std::nan(""), rng);
+  EXPECT_EQ(r.status, StepStatus::kFault);
+  EXPECT_EQ(r.control_steps, 0);
+  EXPECT_EQ(env.fault(), "action is not finite");
+}
+
+TEST(ArmEnvs, TrackerThatGoesSilentFaultsTheTrial) {
+  HardwareParams hw;
+  hw.tracker.dropout_prob = 0.95;  // almost every marker lost
+  RealEnv env(still_task(), {}, hw);
+  core::Rng rng(1);
+  bool faulted = false;
+  try {
+    env.reset(rng);
+    for (int i = 0; i < 50 && !faulted; ++i) faulted = env.step(0.0, rng).status == StepStatus::kFault;
+  } catch (const core::InputError& e) {
+    faulted = std::string(e.what()).find("no valid measurement") != std::string::npos;
+  }
+  EXPECT_TRUE(faulted);
+}
+
+}  // namespace
+}  // namespace vrl::envs
