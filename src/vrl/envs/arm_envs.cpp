@@ -30,14 +30,17 @@ void validate(const HardwareParams& p, const TimingParams& t) {
   core::require(p.warmup_s >= 0.0 && p.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", p.warmup_s);
 }
 
+std::uint64_t sensor_seed(std::uint64_t run_seed) { return run_seed * 0x9e3779b97f4a7c15ULL + 0x5eed; }
+
 ArmEnvBase::ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
-                       bool with_pole)
+                       bool with_pole, std::uint64_t run_seed)
     : task_(task),
       timing_(timing),
       hw_(hw),
       world_((validate(task, timing), validate(hw, timing), arm_params(hw, timing, with_pole))),
       steps_per_decision_(core::steps_per(timing.control_dt_s, timing.decision_dt_s)),
-      physics_per_control_(core::steps_per(timing.physics_dt_s, timing.control_dt_s)) {
+      physics_per_control_(core::steps_per(timing.physics_dt_s, timing.control_dt_s)),
+      sensor_rng_(sensor_seed(run_seed)) {
   const double reach = std::min(-world_.hand_x_min_m(), world_.hand_x_max_m());
   if (task.failure.x_max_m > reach) {
     throw core::InputError("config: failure.x_max_m (" + std::to_string(task.failure.x_max_m) +
@@ -59,7 +62,7 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
   double x_meas = 0.0;
   for (int p = periods; p > 0; --p) {
     const double t0 = -p * dt;
-    for (int k = 1; k <= physics_per_control_; ++k) sense(t0 + k * timing_.physics_dt_s, rng);
+    for (int k = 1; k <= physics_per_control_; ++k) sense(t0 + k * timing_.physics_dt_s, sensor_rng_);
     obs_valid_ = measure(t0 + dt, obs_, x_meas);
   }
   t_s_ = 0.0;
@@ -71,7 +74,7 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
   return obs_;
 }
 
-StepResult ArmEnvBase::step(double u_m, core::Rng& rng) {
+StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
   StepResult r;
   // never command the arm from an invalid measurement or a non-finite action
   if (!obs_valid_ || !std::isfinite(u_m)) {
@@ -93,7 +96,7 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& rng) {
     world_.command_hand(sp.x_m, (x_next - sp.x_m) / dt, 0.0);
     for (int k = 0; k < physics_per_control_; ++k) {
       world_.step(h);
-      sense(t_s_ + (k + 1) * h, rng);
+      sense(t_s_ + (k + 1) * h, sensor_rng_);
     }
     t_in_move_s_ += dt;
     t_s_ += dt;
@@ -115,8 +118,9 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& rng) {
   return r;
 }
 
-VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw)
-    : ArmEnvBase(task, timing, hw, false),
+VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                       std::uint64_t run_seed)
+    : ArmEnvBase(task, timing, hw, false, run_seed),
       integrator_(tasks::parse_integrator(task.pendulum.integrator)),
       device_(hw.device),
       hand_(hw.hand_estimator) {}
@@ -145,8 +149,9 @@ bool VirtualEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
   return true;
 }
 
-RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw)
-    : ArmEnvBase(task, timing, hw, true), tracker_(hw.tracker), estimator_(hw.pendulum_estimator) {}
+RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                 std::uint64_t run_seed)
+    : ArmEnvBase(task, timing, hw, true, run_seed), tracker_(hw.tracker), estimator_(hw.pendulum_estimator) {}
 
 void RealEnv::begin(double, core::Rng&) {
   tracker_.deactivate();

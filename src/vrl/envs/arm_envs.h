@@ -25,6 +25,10 @@ struct HardwareParams {
   double warmup_s = 0.1;  ///< sensors run this long, hand held still, before a trial starts
 };
 
+/// The seed of the sensors' own noise stream, derived from the run seed. Sensor noise has its
+/// own stream so that a device in another process reproduces the embedded run exactly.
+std::uint64_t sensor_seed(std::uint64_t run_seed);
+
 void validate(const HardwareParams& p, const TimingParams& t);
 
 /// Common loop of the two compositions: plan, command, advance the physics, measure.
@@ -39,10 +43,10 @@ class ArmEnvBase : public Env {
 
  protected:
   ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
-             bool with_pole);
+             bool with_pole, std::uint64_t run_seed);
   /// Starts the sensors for a trial whose initial angle is theta0.
   virtual void begin(double theta0_rad, core::Rng& rng) = 0;
-  /// Feeds the sensors after one physics step at time t_s.
+  /// Feeds the sensors after one physics step at time t_s; noise comes from `rng`.
   virtual void sense(double t_s, core::Rng& rng) = 0;
   /// The state at the end of a control period, or false if the measurement is not usable.
   virtual bool measure(double t_s, Observation& obs, double& x_measured_m) = 0;
@@ -54,6 +58,7 @@ class ArmEnvBase : public Env {
   int steps_per_decision_;
   int physics_per_control_;
   double t_s_ = 0.0;  // trial time; the warm-up runs at negative times
+  core::Rng sensor_rng_;
 
  private:
   robot::MinJerkMove move_;
@@ -65,7 +70,8 @@ class ArmEnvBase : public Env {
 
 class VirtualEnv final : public ArmEnvBase {
  public:
-  VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw);
+  VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+             std::uint64_t run_seed = 1);
   std::string_view name() const override { return "virtual"; }
 
  private:
@@ -81,7 +87,8 @@ class VirtualEnv final : public ArmEnvBase {
 
 class RealEnv final : public ArmEnvBase {
  public:
-  RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw);
+  RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+          std::uint64_t run_seed = 1);
   std::string_view name() const override { return "real"; }
   /// Simulator truth, for tests and the estimator's error only; the learner never sees it.
   double true_theta_rad() const { return world_.pole_theta_rad(); }

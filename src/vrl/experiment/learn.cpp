@@ -104,8 +104,9 @@ nlohmann::json RunSummary::to_json(const Config& c, const nlohmann::json& init) 
 
 std::unique_ptr<envs::Env> make_env(const Config& c) {
   if (c.run.env == "sim") return std::make_unique<envs::SimEnv>(c.task, c.timing);
-  if (c.run.env == "virtual") return std::make_unique<envs::VirtualEnv>(c.task, c.timing, c.hardware);
-  if (c.run.env == "real") return std::make_unique<envs::RealEnv>(c.task, c.timing, c.hardware);
+  const auto seed = static_cast<std::uint64_t>(c.run.seed);
+  if (c.run.env == "virtual") return std::make_unique<envs::VirtualEnv>(c.task, c.timing, c.hardware, seed);
+  if (c.run.env == "real") return std::make_unique<envs::RealEnv>(c.task, c.timing, c.hardware, seed);
   throw core::InputError(fmt::format("environment '{}' is not available in this build", c.run.env));
 }
 
