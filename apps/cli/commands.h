@@ -19,5 +19,6 @@ struct Command {
 
 void add_learn_command(CLI::App& app, std::vector<Command>& out);
 void add_config_command(CLI::App& app, std::vector<Command>& out);
+void add_study_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

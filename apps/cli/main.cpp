@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   // one line per command file
   vrl::cli::add_learn_command(app, commands);
   vrl::cli::add_config_command(app, commands);
+  vrl::cli::add_study_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);

@@ -24,11 +24,30 @@ struct RewardParams {
 struct RunParams {
   std::string env = "sim";        ///< "sim", "virtual" or "real"
   std::int64_t seed = 1;
-  int max_trials = 5000;          ///< stop here if the stop rule was not met
+  int max_trials = 30000;         ///< stop here if the stop rule was not met
   int success_steps = 30000;      ///< control steps held for a success (10 min at 20 ms)
   int successes_to_stop = 6;      ///< stop after this many consecutive successes ("more than five")
   double trace_seconds = 60.0;    ///< length of the per-step trace of the last trial (Fig. 7)
   int checkpoint_every = 100;     ///< save the model every this many trials (0: only at the end)
+};
+
+/// The networked nodes (vrl node, vrl up; docs/protocol.md): clock, addresses, timeouts and the
+/// robot side's safety limits. Checked by net::validate, not by validate(Config).
+struct NetParams {
+  std::string clock = "lockstep";       ///< "lockstep" (simulated time) or "realtime" (20 ms wall clock)
+  std::string bind_host = "127.0.0.1";  ///< where nodes listen; any other address requires CURVE
+  int base_port = 47810;                ///< robot, device, virtual listen on base, base + 1, base + 2
+  double heartbeat_s = 0.1;             ///< a quiet link sends a heartbeat this often
+  double reply_timeout_s = 1.0;         ///< a node that does not answer this long is silent
+  double resume_timeout_s = 10.0;       ///< how long a run waits for a silent node to return
+  double watchdog_s = 0.5;              ///< robot: no set point for this long stops the arm
+  double max_data_age_s = 0.1;          ///< realtime: no set point from a measurement older than this
+  double x_min_m = -0.3;                ///< robot workspace along x
+  double x_max_m = 0.3;
+  double v_max_m_s = 2.0;               ///< robot: largest set-point velocity
+  double a_max_m_s2 = 100.0;            ///< robot: largest set-point acceleration
+  int max_overruns = 3;                 ///< realtime: this many late periods in a row stop the robot
+  int max_message_bytes = 65536;        ///< larger messages are rejected and counted
 };
 
 struct Config {
@@ -38,6 +57,7 @@ struct Config {
   envs::TaskParams task;
   envs::TimingParams timing;
   envs::HardwareParams hardware;
+  NetParams net;
 };
 
 /// Lists every field once, for reading (C = Config) and for writing (C = const Config).
@@ -106,6 +126,21 @@ void visit(V& v, C& c) {
   devices::visit(v, hw.tracker);
   devices::visit(v, hw.hand_estimator);
   devices::visit(v, hw.pendulum_estimator);
+  auto& n = c.net;
+  v("net.clock", n.clock, "lockstep | realtime");
+  v("net.bind_host", n.bind_host, "address nodes listen on; non-loopback requires CURVE");
+  v("net.base_port", n.base_port, "robot, device, virtual on base, +1, +2; 0 = ephemeral");
+  v("net.heartbeat_s", n.heartbeat_s, "s");
+  v("net.reply_timeout_s", n.reply_timeout_s, "s");
+  v("net.resume_timeout_s", n.resume_timeout_s, "s");
+  v("net.watchdog_s", n.watchdog_s, "s");
+  v("net.max_data_age_s", n.max_data_age_s, "s");
+  v("net.x_min_m", n.x_min_m, "m");
+  v("net.x_max_m", n.x_max_m, "m");
+  v("net.v_max_m_s", n.v_max_m_s, "m/s");
+  v("net.a_max_m_s2", n.a_max_m_s2, "m/s^2");
+  v("net.max_overruns", n.max_overruns, "control periods in a row");
+  v("net.max_message_bytes", n.max_message_bytes, "bytes");
 }
 
 /// Throws core::InputError naming the first invalid value.

@@ -1,0 +1,133 @@
+// vrl study table1: the paper's Table 1, every condition and seed, with figures and a summary.
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "vrl/experiment/study.h"
+
+namespace vrl::cli {
+namespace {
+
+// one terminal line for all parallel runs: finished stages and each running stage's trial
+class StudyProgress {
+ public:
+  explicit StudyProgress(int total_stages) : total_(total_stages), tty_(isatty(STDERR_FILENO) != 0) {}
+
+  experiment::RunObserver* observer_for(const std::string& cond, int seed, const std::string& stage) {
+    std::lock_guard<std::mutex> lock(mu_);
+    observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, stage));
+    return &observers_.back();
+  }
+
+  void finish() {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  struct Obs final : experiment::RunObserver {
+    Obs(StudyProgress* p, std::string k) : owner(p), key(std::move(k)) {}
+    void on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& s) override {
+      owner->update(key, r.trial, s.best_hold_s, s.reached || r.trial == 0);
+    }
+    StudyProgress* owner;
+    std::string key;
+  };
+
+  void update(const std::string& key, int trial, double best, bool done) {
+    std::lock_guard<std::mutex> lock(mu_);
+    running_[key] = {trial, best};
+    if (done) {
+      running_.erase(key);
+      ++done_;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(tty_ ? 200 : 15000) && !done) return;
+    last_ = now;
+    std::string line = fmt::format("[study] stages met the stop rule: {}/{}", done_, total_);
+    for (const auto& [k, v] : running_) line += fmt::format(" | {} t{} best {:.0f}s", k, v.first, v.second);
+    if (tty_) {
+      std::fprintf(stderr, "\r\033[K%s", line.substr(0, 240).c_str());
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  }
+
+  int total_;
+  bool tty_;
+  std::mutex mu_;
+  std::deque<Obs> observers_;
+  std::map<std::string, std::pair<int, double>> running_;
+  int done_ = 0;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+struct StudyArgs {
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out = "runs/table1";
+  int seeds = 3;
+  int first_seed = 1;
+  int jobs = 0;
+  int max_trials = 0;
+  bool quiet = false;
+};
+
+int run_study(const StudyArgs& a) {
+  std::vector<std::string> overrides = a.sets;
+  if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
+  const auto base = experiment::load_config(a.config, overrides);
+  StudyProgress progress(a.seeds * 5);
+  experiment::StudyOptions opt;
+  opt.out_dir = a.out;
+  opt.seeds = a.seeds;
+  opt.first_seed = a.first_seed;
+  opt.jobs = a.jobs;
+  opt.stop = &g_stop;
+  if (!a.quiet) {
+    opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
+      return progress.observer_for(c, s, st);
+    };
+  }
+  const auto table = experiment::run_table1(base, opt);
+  progress.finish();
+  std::printf("Table 1: trials on the real task (median, range; paper)\n");
+  for (const auto& row : table["conditions"]) {
+    std::printf("  %-18s %s  median %s  range %s-%s  (paper %s)\n", row["name"].get<std::string>().c_str(),
+                row["trials"].dump().c_str(), row["median"].dump().c_str(), row["min"].dump().c_str(),
+                row["max"].dump().c_str(), row["paper"].dump().c_str());
+  }
+  std::printf("summary: %s/index.md\n", a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void add_study_command(CLI::App& app, std::vector<Command>& out) {
+  auto a = std::make_shared<StudyArgs>();
+  auto* study = app.add_subcommand("study", "run one of the paper's studies");
+  study->require_subcommand(1);
+  auto* t1 = study->add_subcommand("table1", "Table 1: real only, sim then real, virtual then real");
+  t1->add_option("--seeds", a->seeds, "number of seeds (default 3, as the paper)")->check(CLI::Range(1, 1000));
+  t1->add_option("--first-seed", a->first_seed, "first seed");
+  t1->add_option("--out", a->out, "output folder (default runs/table1)");
+  t1->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  t1->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
+  t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)");
+  t1->add_option("--max-trials", a->max_trials, "trial cap per stage");
+  t1->add_flag("--quiet", a->quiet, "no progress line");
+  out.push_back({t1, [a] { return run_study(*a); }});
+}
+
+}  // namespace vrl::cli

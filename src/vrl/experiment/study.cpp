@@ -1,0 +1,272 @@
+#include "vrl/experiment/study.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "vrl/core/check.h"
+
+namespace vrl::experiment {
+namespace fs = std::filesystem;
+namespace {
+
+void write_file(const fs::path& p, const std::string& text) {
+  const fs::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    if (!f) throw core::InputError(fmt::format("cannot write '{}'", tmp.string()));
+    f << text;
+  }
+  fs::rename(tmp, p);
+}
+
+double median(std::vector<double> v) {
+  VRL_CHECK(!v.empty());
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+fs::path stage_dir(const fs::path& root, const std::string& cond, int seed, const std::string& stage) {
+  return root / "runs" / cond / fmt::format("seed{}", seed) / stage;
+}
+
+bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// gnuplot scripts for the paper's figures; each renders PNG and SVG
+void write_figures(const fs::path& root, const std::vector<Condition>& conds, int first_seed,
+                   int seeds, std::vector<std::string>& made) {
+  const fs::path fig = root / "figures";
+  fs::create_directories(fig);
+  const auto script = [&](const std::string& name, const std::string& body) {
+    std::string gp;
+    for (const char* term : {"pngcairo size 1000,620 font 'sans,11'", "svg size 1000,620 font 'sans,11'"}) {
+      const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
+      gp += fmt::format("set terminal {}\nset output {}\n{}\nunset output\n", term,
+                        quote(fig / (name + "." + ext)), body);
+    }
+    write_file(fig / (name + ".gp"), "set datafile separator ','\n" + gp);
+    made.push_back(name);
+  };
+  const auto curves = [&](const std::string& stage_filter, bool real_stage) {
+    std::string plots;
+    const char* colors[] = {"#c0392b", "#2471a3", "#1e8449"};
+    int ci = 0;
+    for (const auto& c : conds) {
+      const std::string stage = real_stage ? "real" : stage_filter;
+      if (std::find(c.stages.begin(), c.stages.end(), stage) == c.stages.end()) {
+        ++ci;
+        continue;
+      }
+      for (int s = first_seed; s < first_seed + seeds; ++s) {
+        const auto csv = stage_dir(root, c.name, s, stage) / "trials.csv";
+        plots += fmt::format("{}{} every ::1 using 1:3 with lines lw 1.5 lc rgb '{}' title {}",
+                             plots.empty() ? "" : ", ", quote(csv), colors[ci % 3],
+                             s == first_seed ? "'" + c.name + "'" : std::string("''"));
+      }
+      ++ci;
+      if (!real_stage) break;
+    }
+    return plots;
+  };
+  script("fig6_virtual_learning",
+         "set title 'Learning in virtual space (Fig. 6): every seed'\nset xlabel 'trial'\n"
+         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset key top left\nset grid\nplot " +
+             curves("virtual", false));
+  script("fig8_real_learning",
+         "set title 'Learning on the real task (Fig. 8): every seed'\nset xlabel 'trial on the real task'\n"
+         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset logscale x\nset key top left\nset grid\nplot " +
+             curves("", true));
+  const auto trace = [&](const std::string& name, const std::string& title, const fs::path& csv) {
+    script(name, fmt::format(
+                     "set multiplot layout 2,1 title '{}'\nset grid\nset xrange [0:60]\n"
+                     "set ylabel 'hand position [mm]'\nplot {} every ::1 using 1:($3*1000) with lines lc rgb '#2471a3' title 'measured', "
+                     "{} every ::1 using 1:($2*1000) with lines lc rgb '#aaaaaa' dt 2 title 'commanded'\n"
+                     "set xlabel 'time [s]'\nset ylabel 'pendulum angle [deg]'\n"
+                     "plot {} every ::1 using 1:4 with lines lc rgb '#c0392b' notitle\nunset multiplot",
+                     title, quote(csv), quote(csv), quote(csv)));
+  };
+  trace("fig7_virtual_trace", "First minute of the last trial in virtual space (Fig. 7)",
+        stage_dir(root, "virtual_then_real", first_seed, "virtual") / "trace.csv");
+  trace("fig9_real_trace", "First minute of the last trial on the real task after virtual space (Fig. 9)",
+        stage_dir(root, "virtual_then_real", first_seed, "real") / "trace.csv");
+}
+
+}  // namespace
+
+std::vector<Condition> table1_conditions() {
+  return {{"real_only", {"real"}, 1021},
+          {"sim_then_real", {"sim", "real"}, 401},
+          {"virtual_then_real", {"virtual", "real"}, 11}};
+}
+
+nlohmann::json make_table1(const std::vector<StageResult>& results, const Config& base, int seeds) {
+  nlohmann::json conds = nlohmann::json::array();
+  for (const auto& c : table1_conditions()) {
+    std::vector<double> trials, prior;
+    nlohmann::json per_seed = nlohmann::json::array(), reached = nlohmann::json::array(),
+                   pre = nlohmann::json::array();
+    for (const auto& r : results) {
+      if (r.condition != c.name) continue;
+      if (r.stage == "real") {
+        trials.push_back(r.summary.trials);
+        per_seed.push_back(r.summary.trials);
+        reached.push_back(r.summary.reached);
+      } else {
+        prior.push_back(r.summary.trials);
+        pre.push_back(r.summary.trials);
+      }
+    }
+    nlohmann::json row = {{"name", c.name},
+                          {"trials", per_seed},
+                          {"reached", reached},
+                          {"median", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(median(trials))},
+                          {"min", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::min_element(trials.begin(), trials.end()))},
+                          {"max", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::max_element(trials.begin(), trials.end()))},
+                          {"paper", c.paper_trials},
+                          {"stages", c.stages}};
+    if (!pre.empty()) {
+      row["first_stage_trials"] = pre;
+      row["first_stage_median"] = median(prior);
+    }
+    conds.push_back(row);
+  }
+  return {{"conditions", conds},
+          {"seeds", seeds},
+          {"stop_rule", fmt::format("{} consecutive successes of {} steps", base.run.successes_to_stop,
+                                    base.run.success_steps)},
+          {"trial_cap", base.run.max_trials},
+          {"note", "trials are counted on the real task only; a run that did not meet the stop rule counts at the cap"}};
+}
+
+nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
+  if (opt.seeds < 1) throw core::InputError(fmt::format("study: --seeds must be >= 1 (got {})", opt.seeds));
+  const fs::path root = opt.out_dir;
+  std::error_code ec;
+  fs::create_directories(root, ec);
+  if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", root.string(), ec.message()));
+  write_file(root / "config.toml", to_toml(base));
+
+  // one chain of stages per (condition, seed); chains run in parallel
+  struct Chain {
+    Condition cond;
+    int seed;
+  };
+  std::vector<Chain> chains;
+  for (int s = opt.first_seed; s < opt.first_seed + opt.seeds; ++s) {
+    for (const auto& c : table1_conditions()) chains.push_back({c, s});
+  }
+  // the longest chains first, so the workers finish together
+  std::stable_sort(chains.begin(), chains.end(), [](const Chain& a, const Chain& b) {
+    return a.cond.stages.size() > b.cond.stages.size();
+  });
+  std::vector<StageResult> results;
+  std::mutex mu;
+  std::size_t next = 0;
+  std::string first_error;
+  const auto worker = [&] {
+    while (true) {
+      Chain chain;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (next >= chains.size() || !first_error.empty()) return;
+        chain = chains[next++];
+      }
+      try {
+        std::string init;
+        for (const auto& stage : chain.cond.stages) {
+          if (opt.stop != nullptr && opt.stop->load()) return;
+          Config c = base;
+          c.run.env = stage;
+          c.run.seed = chain.seed;
+          const auto dir = stage_dir(root, chain.cond.name, chain.seed, stage);
+          auto env = make_env(c);
+          RunOptions ro;
+          ro.out_dir = dir.string();
+          ro.init_model = init;
+          ro.stop = opt.stop;
+          ro.observer = opt.observer_for ? opt.observer_for(chain.cond.name, chain.seed, stage) : nullptr;
+          const auto summary = run_learning(c, *env, ro);
+          init = (dir / "model.vrlm").string();
+          std::lock_guard<std::mutex> lock(mu);
+          results.push_back({chain.cond.name, stage, dir.string(), chain.seed, summary});
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (first_error.empty()) first_error = fmt::format("{} seed {}: {}", chain.cond.name, chain.seed, e.what());
+      }
+    }
+  };
+  const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::thread> pool;
+  for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (!first_error.empty()) throw core::InputError("study: " + first_error);
+  if (opt.stop != nullptr && opt.stop->load()) throw core::InputError("study: interrupted; finished runs are kept under " + (root / "runs").string());
+
+  std::sort(results.begin(), results.end(), [](const StageResult& a, const StageResult& b) {
+    return std::tie(a.condition, a.seed, a.stage) < std::tie(b.condition, b.seed, b.stage);
+  });
+  const auto table = make_table1(results, base, opt.seeds);
+  write_file(root / "table1.json", table.dump(2) + "\n");
+
+  // csv and markdown renderings of the same table
+  std::string csv = "condition,seed,trials_real,reached,first_stage_trials\n";
+  for (const auto& r : results) {
+    if (r.stage != "real") continue;
+    std::string pre;
+    for (const auto& q : results) {
+      if (q.condition == r.condition && q.seed == r.seed && q.stage != "real") pre = std::to_string(q.summary.trials);
+    }
+    csv += fmt::format("{},{},{},{},{}\n", r.condition, r.seed, r.summary.trials, r.summary.reached ? 1 : 0, pre);
+  }
+  write_file(root / "table1.csv", csv);
+  std::string md = "| condition | trials on the real task, per seed | median | range | paper |\n|---|---|---|---|---|\n";
+  for (const auto& row : table["conditions"]) {
+    std::string per;
+    for (std::size_t i = 0; i < row["trials"].size(); ++i) {
+      per += (i ? ", " : "") + std::to_string(row["trials"][i].get<int>()) + (row["reached"][i].get<bool>() ? "" : " (cap)");
+    }
+    md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
+                      row["median"].dump(), row["min"].dump(), row["max"].dump(), row["paper"].dump());
+  }
+  write_file(root / "table1.md", md);
+
+  std::vector<std::string> figs;
+  write_figures(root, table1_conditions(), opt.first_seed, opt.seeds, figs);
+  const bool plotted = have_gnuplot();
+  std::string plot_note;
+  if (plotted) {
+    for (const auto& f : figs) {
+      const auto cmd = fmt::format("gnuplot {} 2>{}", quote(root / "figures" / (f + ".gp")),
+                                   quote(root / "figures" / (f + ".log")));
+      if (std::system(cmd.c_str()) != 0) plot_note += fmt::format("gnuplot failed on {} (see figures/{}.log). ", f, f);
+    }
+  } else {
+    plot_note = "gnuplot is not installed: the figures' scripts are in figures/*.gp, the data in runs/. ";
+  }
+
+  // the summary page
+  std::string page = "# vrl study: the paper's Table 1\n\n";
+  page += fmt::format("{} seeds ({}–{}); stop rule: {}; trial cap {} per stage. Trials counted on the real task.\n\n",
+                      opt.seeds, opt.first_seed, opt.first_seed + opt.seeds - 1, table["stop_rule"].get<std::string>(),
+                      base.run.max_trials);
+  page += md + "\nFirst-stage trials (simulation or virtual space) per seed:\n\n";
+  for (const auto& row : table["conditions"]) {
+    if (row.contains("first_stage_trials")) page += fmt::format("- {}: {}\n", row["name"].get<std::string>(), row["first_stage_trials"].dump());
+  }
+  page += "\n" + plot_note + "\n\n";
+  for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
+  page += "## Settings\n\n```toml\n" + to_toml(base) + "```\n";
+  write_file(root / "index.md", page);
+  return table;
+}
+
+}  // namespace vrl::experiment

@@ -1,0 +1,54 @@
+#pragma once
+// The paper's study (its Table 1): trials needed on the real task when learning there only,
+// after a computer simulation with the ideal robot, and after learning in virtual space.
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "vrl/experiment/config.h"
+#include "vrl/experiment/learn.h"
+
+namespace vrl::experiment {
+
+/// One condition of Table 1: the stages run in order, each continuing from the last model.
+struct Condition {
+  std::string name;                 ///< real_only, sim_then_real, virtual_then_real
+  std::vector<std::string> stages;  ///< environments, the last one is always "real"
+  double paper_trials;              ///< the paper's Table 1 value
+};
+
+/// The three conditions of the paper's Table 1.
+std::vector<Condition> table1_conditions();
+
+struct StudyOptions {
+  std::string out_dir;
+  int seeds = 3;
+  int first_seed = 1;
+  int jobs = 0;  ///< parallel runs; 0 = one per core
+  const std::atomic<bool>* stop = nullptr;
+  /// Observers for the live view and progress; may be null. Called from worker threads.
+  std::function<RunObserver*(const std::string& condition, int seed, const std::string& stage)>
+      observer_for;
+};
+
+/// One stage's result, as the table needs it.
+struct StageResult {
+  std::string condition, stage, dir;
+  int seed = 0;
+  RunSummary summary;
+};
+
+/// Runs every condition for every seed (in parallel, one chain per worker), then writes
+/// table1.{csv,md,json}, the learning curves and traces as CSV and (when gnuplot is present)
+/// PNG and SVG, and index.md with the table, the figures and the settings.
+/// Returns the table as written to table1.json.
+nlohmann::json run_table1(const Config& base, const StudyOptions& options);
+
+/// Builds table1.json from finished stage results (exposed for tests).
+nlohmann::json make_table1(const std::vector<StageResult>& results, const Config& base, int seeds);
+
+}  // namespace vrl::experiment
