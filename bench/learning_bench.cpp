@@ -36,7 +36,7 @@ GaussianBasis make_basis(int K) {
 void BM_Basis(benchmark::State& st) {
   const int K = static_cast<int>(st.range(0));
   const auto g = make_basis(K);
-  std::vector<double> b(K);
+  vrl::learning::AlignedVector b(K);
   vrl::core::Rng rng(2);
   const State s = random_state(rng);
   for (auto _ : st) {

@@ -41,9 +41,10 @@ Sigmoid parse_sigmoid(const std::string& s) {
                                {{"tanh", Sigmoid::kTanh}, {"logistic", Sigmoid::kLogistic}, {"atan", Sigmoid::kAtan}});
 }
 
-double dot(const std::vector<double>& w, const double* b, int k) {
-  return Eigen::Map<const Eigen::VectorXd>(w.data(), k).dot(Eigen::Map<const Eigen::VectorXd>(b, k));
-}
+using CMap = Eigen::Map<const Eigen::VectorXd, Eigen::AlignedMax>;
+using Map = Eigen::Map<Eigen::VectorXd, Eigen::AlignedMax>;
+
+double dot(const AlignedVector& w, const double* b, int k) { return CMap(w.data(), k).dot(CMap(b, k)); }
 
 }  // namespace
 
@@ -142,10 +143,8 @@ void ActorCritic::accumulate_traces(const double* b, double actor_scale, int beg
 
 void ActorCritic::learn(double delta) {
   const Eigen::Index K = model_.size();
-  Eigen::Map<Eigen::VectorXd>(model_.v.data(), K) +=
-      (params_.beta * delta) * Eigen::Map<const Eigen::VectorXd>(e_c_.data(), K);
-  Eigen::Map<Eigen::VectorXd>(model_.w.data(), K) +=
-      (params_.alpha * delta) * Eigen::Map<const Eigen::VectorXd>(e_a_.data(), K);
+  Map(model_.v.data(), K) += (params_.beta * delta) * CMap(e_c_.data(), K);
+  Map(model_.w.data(), K) += (params_.alpha * delta) * CMap(e_a_.data(), K);
 }
 
 bool ActorCritic::try_add_unit(const State& centre) {

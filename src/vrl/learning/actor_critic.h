@@ -48,7 +48,7 @@ struct LearnerParams {
   double u_bias_m = 0.0;    ///< u_b of eq. (8), metres
   double sigma_max = 1.0;   ///< sigma = min(sigma_max, max(0, -V)) (eq. 11 prints 1)
   std::string sigmoid = "tanh";  ///< "tanh", "logistic" (2/(1+e^-z)-1, slope 1/2) or "atan"
-  std::string trace_timing = "previous";  ///< "previous" or "printed"
+  std::string trace_timing = "printed";   ///< "printed" (eq. 7 as printed) or "previous"
   std::string actor_trace = "noise";      ///< "noise" or "printed"
   std::string failure_value = "zero";     ///< "zero" or "bootstrap"
 };
@@ -59,12 +59,12 @@ void validate(const LearnerParams& p);
 /// The learned networks: one basis shared by the critic (weights v) and the actor (w).
 struct Model {
   GaussianBasis basis;
-  std::vector<double> v;  ///< critic weights, eq. (5)
-  std::vector<double> w;  ///< actor weights, eq. (8)
+  AlignedVector v;  ///< critic weights, eq. (5)
+  AlignedVector w;  ///< actor weights, eq. (8)
   int size() const { return basis.size(); }
 };
 
-/// Critic value V(s) (eq. 5); `scratch` must hold model.size() doubles.
+/// Critic value V(s) (eq. 5); `scratch` must be an AlignedVector's data of model.size().
 double value(const Model& m, const State& s, double* scratch);
 /// Actor drive sum_k w_k b_k(s), before noise and sigmoid; `scratch` as for value().
 double actor_drive(const Model& m, const State& s, double* scratch);
@@ -111,7 +111,7 @@ class ActorCritic {
   FailureValue failure_value_;
   Sigmoid sigmoid_;
   Model model_;
-  std::vector<double> b_, e_c_, e_a_;  // basis at s_n, critic and actor traces
+  AlignedVector b_, e_c_, e_a_;  // basis at s_n, critic and actor traces
   bool has_prev_ = false;
   State s_prev_{};
   double v_prev_ = 0.0;

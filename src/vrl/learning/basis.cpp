@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 
 #include "vrl/core/check.h"
 
@@ -28,8 +29,10 @@ State GaussianBasis::centre(int k) const {
 GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
   const Eigen::Index K = size();
   if (K == 0) return {};
-  using Arr = Eigen::Map<Eigen::ArrayXd>;
-  using CArr = Eigen::Map<const Eigen::ArrayXd>;
+  static_assert(EIGEN_MAX_ALIGN_BYTES <= 64);
+  VRL_CHECK(reinterpret_cast<std::uintptr_t>(b) % 64 == 0);
+  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
+  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
   Arr out(b, K);
   const CArr c0(scaled_[0].data(), K), c1(scaled_[1].data(), K), c2(scaled_[2].data(), K),
       c3(scaled_[3].data(), K);

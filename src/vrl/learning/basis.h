@@ -2,6 +2,8 @@
 // The adaptive normalized Gaussian basis (the paper's eq. (4)) shared by critic and actor.
 
 #include <array>
+#include <cstddef>
+#include <new>
 #include <vector>
 
 namespace vrl::learning {
@@ -10,6 +12,22 @@ inline constexpr int kStateDim = 4;
 
 /// The learner's state (theta rad, theta_dot rad/s, x m, x_dot m/s).
 using State = std::array<double, kStateDim>;
+
+/// Every array the basis and the learner compute on. Alignment to Eigen's widest packet makes
+/// results depend on the unit count only, never on where a buffer happens to be allocated:
+/// unaligned data would be peeled into scalar heads, and with them change rounding.
+template <class T>
+struct Aligned64 {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};  // at least Eigen's widest packet (AVX-512)
+  Aligned64() = default;
+  template <class U>
+  Aligned64(const Aligned64<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  friend bool operator==(const Aligned64&, const Aligned64&) { return true; }
+};
+using AlignedVector = std::vector<double, Aligned64<double>>;
 
 /// Basis centres with the diagonal metric M = diag(mu) common to every unit.
 /// Centres are stored per dimension (structure of arrays), pre-scaled by mu, so that one
@@ -38,13 +56,14 @@ class GaussianBasis {
     double activation_sum = 0.0;  ///< sum_k a_k(s); may underflow to 0 far from all units
   };
 
-  /// Writes the normalized basis b(s) into b[0..size()). Safe far from every centre: the
-  /// normalization is computed relative to the largest activation, so it never divides 0 by 0.
+  /// Writes the normalized basis b(s) into b[0..size()); `b` must be 64-byte aligned, such
+  /// as the data of an AlignedVector. Safe far from every centre: the normalization is computed relative to the
+  /// largest activation, so it never divides 0 by 0.
   Eval evaluate(const State& s, double* b) const;
 
  private:
   State mu_{};
-  std::array<std::vector<double>, kStateDim> scaled_;  // mu_j * c_kj
+  std::array<AlignedVector, kStateDim> scaled_;  // mu_j * c_kj
   std::array<std::vector<double>, kStateDim> raw_;     // c_kj, so saving is exact
 };
 

@@ -12,9 +12,17 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// the unit rules below are stated for the reading that credits s(t_n-1)
 LearnerParams params() {
   LearnerParams p;
   p.gamma = 0.9;
+  p.trace_timing = "previous";
+  return p;
+}
+
+LearnerParams printed() {
+  LearnerParams p = params();
+  p.trace_timing = "printed";
   return p;
 }
 
@@ -159,6 +167,37 @@ TEST(ActorCritic, RejectsBadParamsAndMismatchedModel) {
   m.basis = GaussianBasis({1, 1, 1, 1});
   EXPECT_THAT([&] { ActorCritic ac(params(), m); },
               ::testing::ThrowsMessage<core::InputError>(HasSubstr("differs from learner.mu")));
+}
+
+TEST(ActorCriticPrinted, FailureAllocatesAtTheFailingStateAndTrainsIt) {
+  // eq. (7) as printed: the error of t_n allocates a unit at s(t_n) and enters its trace
+  ActorCritic ac(printed(), {});
+  core::Rng rng(3);
+  ac.begin_trial();
+  ac.decide({0.01, 0.1, 0.0, 0.0}, 0.0, rng);
+  const State fail{0.25, 0.5, 0.0, 0.0};
+  ac.end_failure(-1.0, fail);
+  ASSERT_EQ(ac.model().size(), 1);
+  EXPECT_EQ(ac.model().basis.centre(0), fail);
+  EXPECT_DOUBLE_EQ(ac.model().v[0], 0.3 * -1.0);
+}
+
+TEST(ActorCriticPrinted, TraceHoldsTheNewStateWhenTheErrorArrives) {
+  // one unit at the origin, b = 1: the printed trace is replaced by 1 at s(t_n) before the
+  // error of t_n is applied, so v moves by beta * delta already at the second decision
+  LearnerParams p = printed();
+  p.e_max = 1e9;
+  Model m;
+  m.basis = GaussianBasis(p.mu);
+  m.basis.add({0, 0, 0, 0});
+  m.v = {0.0};
+  m.w = {0.0};
+  ActorCritic ac(p, m);
+  core::Rng rng(1);
+  ac.begin_trial();
+  ac.decide({0, 0, 0, 0}, 0.0, rng);
+  ac.decide({0, 0, 0, 0}, 1.0, rng);
+  EXPECT_DOUBLE_EQ(ac.model().v[0], 0.3);
 }
 
 TEST(ActorCritic, SquashSaturates) {

@@ -17,7 +17,7 @@ TEST(Basis, NormalizedBasisSumsToOne) {
   GaussianBasis g(kMu);
   core::Rng rng(1);
   for (int k = 0; k < 50; ++k) g.add({0.1 * rng.normal(), rng.normal(), 0.05 * rng.normal(), 0.1 * rng.normal()});
-  std::vector<double> b(50);
+  AlignedVector b(50);
   for (int t = 0; t < 20; ++t) {
     g.evaluate({0.1 * rng.normal(), rng.normal(), 0.05 * rng.normal(), 0.1 * rng.normal()}, b.data());
     EXPECT_NEAR(std::accumulate(b.begin(), b.end(), 0.0), 1.0, 1e-12);
@@ -28,7 +28,7 @@ TEST(Basis, ActivationMatchesClosedForm) {
   GaussianBasis g(kMu);
   g.add({0.0, 0.0, 0.0, 0.0});
   g.add({0.02, 0.0, 0.0, 0.0});  // one metric unit away in theta
-  std::vector<double> b(2);
+  AlignedVector b(2);
   const auto e = g.evaluate({0.02, 0.0, 0.0, 0.0}, b.data());
   EXPECT_DOUBLE_EQ(e.max_activation, 1.0);
   EXPECT_NEAR(e.activation_sum, 1.0 + std::exp(-0.5), 1e-15);
@@ -39,7 +39,7 @@ TEST(Basis, SafeFarFromEveryCentre) {
   GaussianBasis g(kMu);
   g.add({0.0, 0.0, 0.0, 0.0});
   g.add({0.1, 0.0, 0.0, 0.0});
-  std::vector<double> b(2);
+  AlignedVector b(2);
   // exp(-0.5 * (50*10)^2) underflows to 0 for every unit; b must still be well defined
   const auto e = g.evaluate({10.0, 0.0, 0.0, 0.0}, b.data());
   EXPECT_EQ(e.max_activation, 0.0);

@@ -49,7 +49,7 @@ TEST(ModelFile, RoundTripGivesValueAndActionBitForBit) {
   const auto loaded = load_model(path);
   EXPECT_EQ(loaded.header["provenance"]["env"], "sim");
   ASSERT_EQ(loaded.model.size(), 300);
-  std::vector<double> s1(300), s2(300);
+  AlignedVector s1(300), s2(300);
   core::Rng rng(9);
   for (int t = 0; t < 100; ++t) {
     const State s{0.1 * rng.normal(), rng.normal(), 0.05 * rng.normal(), 0.1 * rng.normal()};
