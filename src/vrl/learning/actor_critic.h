@@ -48,7 +48,7 @@ struct LearnerParams {
   double u_bias_m = 0.0;    ///< u_b of eq. (8), metres
   double sigma_max = 1.0;   ///< sigma = min(sigma_max, max(0, -V)) (eq. 11 prints 1)
   std::string sigmoid = "tanh";  ///< "tanh", "logistic" (2/(1+e^-z)-1, slope 1/2) or "atan"
-  std::string trace_timing = "printed";   ///< "printed" (eq. 7 as printed) or "previous"
+  std::string trace_timing = "previous";  ///< "previous" (credits s(t_n-1)) or "printed" (eq. 7)
   std::string actor_trace = "noise";      ///< "noise" or "printed"
   std::string failure_value = "zero";     ///< "zero" or "bootstrap"
 };
