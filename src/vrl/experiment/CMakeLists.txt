@@ -2,4 +2,4 @@ add_library(vrl_experiment config.cpp learn.cpp study.cpp)
 add_library(vrl::experiment ALIAS vrl_experiment)
 target_link_libraries(vrl_experiment PUBLIC vrl::envs vrl::learning nlohmann_json::nlohmann_json Threads::Threads)
 
-vrl_test(experiment_test test/config_test.cpp test/learn_test.cpp LIBS vrl::experiment)
+vrl_test(experiment_test test/config_test.cpp test/learn_test.cpp test/study_test.cpp LIBS vrl::experiment)

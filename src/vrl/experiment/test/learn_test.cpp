@@ -85,6 +85,20 @@ TEST(Learn, SameSeedSameFilesBitForBit) {
   for (const auto& d : {a, b, c}) fs::remove_all(d);
 }
 
+TEST(Learn, ArmEnvironmentsAreDeterministicToo) {
+  for (const char* env : {"virtual", "real"}) {
+    const auto a = fresh_dir(std::string("det_") + env + "_a"), b = fresh_dir(std::string("det_") + env + "_b");
+    auto cfg = small(12);
+    cfg.run.env = env;
+    run(cfg, a);
+    run(cfg, b);
+    for (const char* f : {"trials.csv", "model.vrlm", "trace.csv"}) {
+      EXPECT_EQ(slurp(a / f), slurp(b / f)) << env << " " << f;
+    }
+    for (const auto& d : {a, b}) fs::remove_all(d);
+  }
+}
+
 TEST(Learn, ContinuesFromAModelAndRecordsWhereItCameFrom) {
   const auto a = fresh_dir("init_a"), b = fresh_dir("init_b");
   const auto first = run(small(60), a);
