@@ -5,7 +5,8 @@ pkgs=(build-essential cmake ninja-build pkg-config
   libeigen3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libmujoco-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
-  python3 python3-zmq python3-protobuf)
+  python3 python3-zmq python3-protobuf
+  clang libclang-rt-14-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

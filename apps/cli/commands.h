@@ -20,5 +20,8 @@ struct Command {
 void add_learn_command(CLI::App& app, std::vector<Command>& out);
 void add_config_command(CLI::App& app, std::vector<Command>& out);
 void add_study_command(CLI::App& app, std::vector<Command>& out);
+void add_node_command(CLI::App& app, std::vector<Command>& out);
+void add_up_command(CLI::App& app, std::vector<Command>& out);
+void add_keygen_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

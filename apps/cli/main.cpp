@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   vrl::cli::add_learn_command(app, commands);
   vrl::cli::add_config_command(app, commands);
   vrl::cli::add_study_command(app, commands);
+  vrl::cli::add_node_command(app, commands);
+  vrl::cli::add_up_command(app, commands);
+  vrl::cli::add_keygen_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);

@@ -1,0 +1,209 @@
+// vrl node ROLE: one part of the networked set (docs/protocol.md) as its own process.
+//   robot, device, virtual: serve requests until SIGINT/SIGTERM;
+//   learner: runs the learning over the three, writing the same run files as vrl learn.
+// A node announces itself on stdout with "vrl-node: ready ROLE ENDPOINT" and every change of
+// state with "vrl-node: state ROLE STATE", which is what vrl up reads.
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "vrl/core/check.h"
+#include "vrl/experiment/config.h"
+#include "vrl/experiment/learn.h"
+#include "vrl/net/node_thread.h"
+#include "vrl/net/remote_env.h"
+
+namespace vrl::cli {
+namespace {
+
+struct NodeArgs {
+  std::string role;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string host;
+  int port = -1;
+  std::string key, allow, server_key;
+  std::string log;
+  // learner
+  std::string robot, device, virt;
+  std::string env;
+  std::int64_t seed = -1;
+  int max_trials = 0;
+  std::string out;
+  std::string init;
+};
+
+void announce(const std::string& what) {
+  std::printf("vrl-node: %s\n", what.c_str());
+  std::fflush(stdout);
+}
+
+experiment::Config node_config(const NodeArgs& a) {
+  std::vector<std::string> o = a.sets;
+  if (!a.env.empty()) o.push_back("run.env=\"" + a.env + "\"");
+  if (a.seed >= 0) o.push_back("run.seed=" + std::to_string(a.seed));
+  if (a.max_trials > 0) o.push_back("run.max_trials=" + std::to_string(a.max_trials));
+  if (!a.host.empty()) o.push_back("net.bind_host=\"" + a.host + "\"");
+  auto c = experiment::load_config(a.config, o);
+  net::validate(c.net);
+  return c;
+}
+
+int run_server(const NodeArgs& a, net::pb::Role role) {
+  const auto c = node_config(a);
+  zmq::context_t ctx(1);
+  net::EventLog log(a.role);
+  if (!a.log.empty()) log.open(a.log);
+  auto node = net::make_node(role, c.net, log);
+  const int offset = role == net::pb::ROBOT ? 0 : (role == net::pb::DEVICE ? 1 : 2);
+  const int port = a.port >= 0 ? a.port : (c.net.base_port == 0 ? 0 : c.net.base_port + offset);
+  net::Server server(ctx, c.net.bind_host, port, net::ServerSecurity{a.key, a.allow},
+                     static_cast<std::size_t>(c.net.max_message_bytes));
+  log.log(fmt::format("listening on {}{}", server.endpoint(), server.curve() ? " (CURVE)" : ""));
+  announce(fmt::format("ready {} {}", a.role, server.endpoint()));
+  net::ServeOptions o;
+  o.quit = &g_stop;
+  o.on_state = [&](std::string_view s) { announce(fmt::format("state {} {}", a.role, s)); };
+  const auto st = net::serve(server, *node, log, o);
+  // the process ends: the safe state first
+  node->stop("the node is shutting down");
+  log.log(fmt::format("exit: {} requests, {} refused, {} frames rejected ({} malformed, {} oversized), {} clients refused",
+                      st.requests, st.refused, st.rejects.total() + st.bad_frames, st.rejects.malformed,
+                      st.rejects.oversized, server.refused_clients()));
+  return 0;
+}
+
+// the learner's progress as state lines
+class LearnerStatus final : public experiment::RunObserver {
+ public:
+  explicit LearnerStatus(int max_trials) : max_(max_trials) {}
+  void on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& s) override {
+    announce(fmt::format("state learner trial {}/{} best {:.1f}s{}", r.trial, max_, s.best_hold_s,
+                         r.fault ? " (void)" : ""));
+  }
+
+ private:
+  int max_;
+};
+
+int run_learner(const NodeArgs& a) {
+  auto c = node_config(a);
+  if (c.run.env != "virtual") {
+    throw core::InputError("vrl node learner: only the virtual environment runs across processes (run.env is \"" +
+                           c.run.env + "\"); pass --env virtual");
+  }
+  if (a.out.empty()) throw core::InputError("vrl node learner: --out is required");
+  std::filesystem::create_directories(a.out);
+  net::EventLog log("learner");
+  log.open((std::filesystem::path(a.out) / "events.log").string());
+  // by default the nodes listen on this host at base, base + 1, base + 2
+  const auto at = [&](const std::string& ep, int offset) {
+    return !ep.empty() ? ep : fmt::format("tcp://127.0.0.1:{}", c.net.base_port + offset);
+  };
+  net::RemoteOptions ro;
+  ro.endpoints = {at(a.robot, 0), at(a.device, 1), at(a.virt, 2)};
+  ro.security = {a.key, a.server_key};
+  ro.stop = &g_stop;
+  ro.log = &log;
+  ro.timing_csv = (std::filesystem::path(a.out) / "timing.csv").string();
+  announce("state learner connecting");
+  experiment::RunSummary s;
+  nlohmann::json links = nlohmann::json::array();
+  nlohmann::json timing = nullptr;
+  std::string gave_up;
+  {
+    net::RemoteEnv env(c, ro);
+    LearnerStatus status(c.run.max_trials);
+    experiment::RunOptions opt;
+    opt.out_dir = a.out;
+    opt.init_model = a.init;
+    opt.observer = &status;
+    opt.stop = &g_stop;
+    s = experiment::run_learning(c, env, opt);
+    if (env.gave_up()) gave_up = env.fault();
+    for (const auto& l : env.link_stats()) {
+      links.push_back({{"role", l.role}, {"requests", l.requests}, {"timeouts", l.timeouts},
+                       {"rejected_replies", l.rejected_replies}, {"sessions", l.sessions}});
+    }
+    if (c.net.clock == "realtime") {
+      std::vector<double> late, cycle, lat;
+      for (const auto& r : env.timing().records()) {
+        late.push_back(r.wake_late_s);
+        cycle.push_back(r.cycle_s);
+        lat.push_back(r.latency_s);
+      }
+      const auto js = [](const net::Spread& sp) {
+        return nlohmann::json{{"median_us", sp.median * 1e6}, {"p99_us", sp.p99 * 1e6}, {"max_us", sp.max * 1e6}};
+      };
+      timing = {{"periods", env.timing().periods()}, {"overruns", env.timing().overruns()},
+                {"jitter", js(net::spread(late))}, {"cycle", js(net::spread(cycle))},
+                {"sensor_to_command", js(net::spread(lat))}};
+    }
+  }
+  const nlohmann::json net_summary = {{"clock", c.net.clock}, {"links", links}, {"timing", timing},
+                                      {"events", log.count()},
+                                      {"ended_by_lost_node", gave_up.empty() ? nlohmann::json(nullptr) : nlohmann::json(gave_up)}};
+  std::ofstream(std::filesystem::path(a.out) / "net.json") << net_summary.dump(2) << "\n";
+  announce(fmt::format("state learner done {}", s.trials));
+  if (!gave_up.empty()) {
+    std::fprintf(stderr, "vrl: error: %s; the run ended after trial %d (the files in %s are complete)\n",
+                 gave_up.c_str(), s.trials, a.out.c_str());
+    return 3;
+  }
+  if (!s.aborted.empty()) {
+    std::fprintf(stderr, "vrl: error: the run was aborted after trial %d: %s (the files in %s are complete)\n",
+                 s.trials, s.aborted.c_str(), a.out.c_str());
+    return 3;
+  }
+  std::printf("%s after %d trials (first success: %s), %d units, %.1f s; results in %s\n",
+              s.reached ? "stop rule met" : (s.interrupted ? "interrupted" : "trial cap reached"), s.trials,
+              s.first_success ? std::to_string(s.first_success).c_str() : "none", s.units_critic, s.wall_s,
+              a.out.c_str());
+  return s.interrupted ? 130 : 0;
+}
+
+int run_node(const NodeArgs& a) {
+  if (a.role == "learner") return run_learner(a);
+  const auto role = net::role_from_name(a.role);
+  if (role != net::pb::ROBOT && role != net::pb::DEVICE && role != net::pb::VIRTUAL) {
+    throw core::InputError("vrl node: unknown role '" + a.role + "' (robot, device, virtual or learner)");
+  }
+  return run_server(a, role);
+}
+
+}  // namespace
+
+void add_node_command(CLI::App& app, std::vector<Command>& out) {
+  auto a = std::make_shared<NodeArgs>();
+  auto* cmd = app.add_subcommand("node", "run one networked node: robot, device, virtual or learner");
+  cmd->add_option("role", a->role, "robot | device | virtual | learner")->required();
+  cmd->add_option("--config", a->config, "TOML config file (default: built-in paper settings)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
+  cmd->add_option("--host", a->host, "address to listen on (default net.bind_host)");
+  cmd->add_option("--port", a->port, "port to listen on (default net.base_port + offset; 0 = ephemeral)");
+  cmd->add_option("--key", a->key, "this node's CURVE key pair (vrl keygen); required off loopback");
+  cmd->add_option("--allow", a->allow, "server: allowed client public keys (files, comma-separated)");
+  cmd->add_option("--server-key", a->server_key, "learner: the nodes' CURVE public key");
+  cmd->add_option("--log", a->log, "append events to this file too");
+  cmd->add_option("--robot", a->robot, "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810");
+  cmd->add_option("--device", a->device, "learner: the device node's endpoint");
+  cmd->add_option("--virtual", a->virt, "learner: the virtual-space node's endpoint");
+  cmd->add_option("--env", a->env, "learner: environment (virtual)");
+  cmd->add_option("--seed", a->seed, "learner: random seed");
+  cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
+  cmd->add_option("--out", a->out, "learner: output folder");
+  cmd->add_option("--init", a->init, "learner: continue from this model file");
+  out.push_back({cmd, [a] { return run_node(*a); }});
+}
+
+}  // namespace vrl::cli

@@ -1,0 +1,381 @@
+// vrl up: starts a whole local set of nodes as child processes of this binary, shows each
+// node's state on one updating line, and tears everything down on Ctrl-C. With --out it also
+// starts the learner and runs a learning run across the processes.
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <climits>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "vrl/core/check.h"
+#include "vrl/experiment/config.h"
+#include "vrl/net/nodes.h"
+#include "vrl/net/transport.h"
+
+namespace vrl::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct UpArgs {
+  std::string env = "virtual";
+  std::int64_t seed = -1;
+  std::string config;
+  std::vector<std::string> sets;
+  std::string out;
+  int max_trials = 0;
+  bool curve = false;
+  int restarts = 1;
+  std::vector<std::string> external;
+  bool quiet = false;
+};
+
+struct Child {
+  std::string role;
+  std::vector<std::string> args;
+  pid_t pid = -1;
+  int fd = -1;
+  std::string buf;
+  std::string endpoint;
+  std::string state = "starting";
+  int port = 0;
+  int restarts = 0;
+  bool alive = false;
+  int status = 0;
+};
+
+std::string self_exe() {
+  char path[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof path - 1);
+  if (n <= 0) throw core::InputError("vrl up: cannot find its own executable");
+  path[n] = '\0';
+  return path;
+}
+
+std::string describe(int status) {
+  if (WIFEXITED(status)) return fmt::format("exited with code {}", WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return fmt::format("killed by signal {} ({})", WTERMSIG(status), strsignal(WTERMSIG(status)));
+  return "ended";
+}
+
+void spawn(Child& c, const std::string& exe, const std::string& log_path) {
+  int p[2];
+  VRL_CHECK(pipe(p) == 0);
+  const pid_t pid = fork();
+  VRL_CHECK(pid >= 0);
+  if (pid == 0) {
+    // child: its own process group, so the terminal's Ctrl-C reaches only vrl up, which forwards it
+    setpgid(0, 0);
+    dup2(p[1], STDOUT_FILENO);
+    const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (log >= 0) dup2(log, STDERR_FILENO);
+    close(p[0]);
+    close(p[1]);
+    std::vector<char*> argv;
+    std::string exe_copy = exe;
+    argv.push_back(exe_copy.data());
+    for (auto& a : c.args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  close(p[1]);
+  fcntl(p[0], F_SETFL, O_NONBLOCK);
+  c.pid = pid;
+  c.fd = p[0];
+  c.alive = true;
+  c.buf.clear();
+  c.state = "starting";
+}
+
+// reads what a child printed; returns false at end of file
+void drain(Child& c) {
+  char tmp[4096];
+  for (;;) {
+    const ssize_t n = read(c.fd, tmp, sizeof tmp);
+    if (n <= 0) break;
+    c.buf.append(tmp, static_cast<std::size_t>(n));
+  }
+  std::size_t nl;
+  while ((nl = c.buf.find('\n')) != std::string::npos) {
+    const std::string line = c.buf.substr(0, nl);
+    c.buf.erase(0, nl + 1);
+    const std::string ready = "vrl-node: ready " + c.role + " ";
+    const std::string state = "vrl-node: state " + c.role + " ";
+    if (line.rfind(ready, 0) == 0) {
+      c.endpoint = line.substr(ready.size());
+      c.port = std::stoi(c.endpoint.substr(c.endpoint.rfind(':') + 1));
+      c.state = "ready";
+    } else if (line.rfind(state, 0) == 0) {
+      c.state = line.substr(state.size());
+    } else if (!line.empty()) {
+      c.state = line;  // the learner's final line
+    }
+  }
+}
+
+class Display {
+ public:
+  explicit Display(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+  void show(const std::vector<Child*>& kids) {
+    std::string line = "[vrl up]";
+    for (const auto* c : kids) line += fmt::format(" {}: {} |", c->role, c->alive ? c->state : "down");
+    line.pop_back();
+    if (quiet_ || line == last_) return;
+    last_ = line;
+    if (tty_) {
+      std::fprintf(stderr, "\r\033[K%s", line.c_str());
+      open_ = true;
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  }
+  void note(const std::string& text) {
+    if (open_) std::fprintf(stderr, "\n");
+    open_ = false;
+    last_.clear();
+    std::fprintf(stderr, "%s\n", text.c_str());
+  }
+  ~Display() {
+    if (open_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool quiet_, tty_, open_ = false;
+  std::string last_;
+};
+
+void terminate(Child& c, int sig) {
+  if (c.alive) kill(c.pid, sig);
+}
+
+// waits up to `s` seconds for the child to end
+bool reap(Child& c, double s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
+  while (c.alive) {
+    const pid_t r = waitpid(c.pid, &c.status, WNOHANG);
+    if (r == c.pid) {
+      c.alive = false;
+      drain(c);
+      close(c.fd);
+      return true;
+    }
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+int run_up(const UpArgs& a) {
+  std::vector<std::string> overrides = a.sets;
+  overrides.push_back("run.env=\"" + a.env + "\"");
+  if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
+  if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
+  const auto config = experiment::load_config(a.config, overrides);
+  net::validate(config.net);
+  if (config.run.env != "virtual") {
+    throw core::InputError("vrl up: only --env virtual runs across processes in this version (got '" +
+                           config.run.env + "')");
+  }
+  const std::string exe = self_exe();
+  // where the nodes' logs (and keys) go
+  const fs::path dir = a.out.empty() ? fs::temp_directory_path() / fmt::format("vrl-up-{}", getpid()) : fs::path(a.out);
+  fs::create_directories(dir / "logs");
+  std::map<std::string, std::string> external;
+  for (const auto& e : a.external) {
+    const auto eq = e.find('=');
+    if (eq == std::string::npos) throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
+    const auto role = e.substr(0, eq);
+    if (role != "robot" && role != "device" && role != "virtual") {
+      throw core::InputError("--external '" + e + "': the role must be robot, device or virtual");
+    }
+    external[role] = e.substr(eq + 1);
+  }
+  std::vector<std::string> common;
+  if (!a.config.empty()) common = {"--config", a.config};
+  for (const auto& s : overrides) {
+    common.push_back("--set");
+    common.push_back(s);
+  }
+  std::vector<std::string> server_keys, client_keys;
+  if (a.curve) {
+    const auto kd = (dir / "keys").string();
+    net::write_keypair(net::generate_keypair(), kd, "node");
+    net::write_keypair(net::generate_keypair(), kd, "learner");
+    server_keys = {"--key", kd + "/node.key", "--allow", kd + "/learner.pub"};
+    client_keys = {"--key", kd + "/learner.key", "--server-key", kd + "/node.pub"};
+  }
+
+  Display display(a.quiet);
+  std::vector<std::unique_ptr<Child>> nodes;
+  for (const std::string role : {"robot", "device", "virtual"}) {
+    auto c = std::make_unique<Child>();
+    c->role = role;
+    if (external.count(role) != 0) {
+      c->endpoint = external[role];
+      c->state = "external";
+      nodes.push_back(std::move(c));
+      continue;
+    }
+    c->args = {"node", role, "--port", "0"};
+    c->args.insert(c->args.end(), common.begin(), common.end());
+    c->args.insert(c->args.end(), server_keys.begin(), server_keys.end());
+    spawn(*c, exe, (dir / "logs" / (role + ".log")).string());
+    nodes.push_back(std::move(c));
+  }
+  std::vector<Child*> all;
+  for (auto& c : nodes) all.push_back(c.get());
+
+  // every node announces its endpoint before the learner starts
+  const auto t_ready = std::chrono::steady_clock::now();
+  const auto teardown = [&](const std::string& why) {
+    if (!why.empty()) display.note(why);
+    for (auto* c : all) terminate(*c, SIGTERM);
+    for (auto* c : all) {
+      if (!reap(*c, 3.0)) {
+        terminate(*c, SIGKILL);
+        reap(*c, 1.0);
+      }
+    }
+  };
+  for (;;) {
+    bool ready = true;
+    for (auto* c : all) {
+      if (!c->alive) {
+        if (c->state == "external") continue;
+        teardown("");
+        throw core::InputError(fmt::format("vrl up: the {} node did not start: {} (see {})", c->role,
+                                           describe(c->status), (dir / "logs" / (c->role + ".log")).string()));
+      }
+      drain(*c);
+      reap(*c, 0.0);
+      ready = ready && !c->endpoint.empty();
+    }
+    if (ready) break;
+    if (std::chrono::steady_clock::now() - t_ready > std::chrono::seconds(20)) {
+      teardown("");
+      throw core::InputError("vrl up: the nodes did not announce themselves within 20 s");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+
+  std::unique_ptr<Child> learner;
+  if (!a.out.empty()) {
+    learner = std::make_unique<Child>();
+    learner->role = "learner";
+    learner->args = {"node", "learner", "--out", a.out, "--robot", nodes[0]->endpoint, "--device",
+                     nodes[1]->endpoint, "--virtual", nodes[2]->endpoint};
+    learner->args.insert(learner->args.end(), common.begin(), common.end());
+    learner->args.insert(learner->args.end(), client_keys.begin(), client_keys.end());
+    spawn(*learner, exe, (dir / "logs" / "learner.log").string());
+    all.push_back(learner.get());
+  }
+
+  int rc = 0;
+  bool stopping = false;
+  std::string failure;
+  for (;;) {
+    std::vector<pollfd> fds;
+    for (auto* c : all) {
+      if (c->alive) fds.push_back({c->fd, POLLIN, 0});
+    }
+    poll(fds.data(), fds.size(), 100);
+    for (auto* c : all) {
+      if (!c->alive) continue;
+      drain(*c);
+      reap(*c, 0.0);
+      if (c->alive || c == learner.get()) continue;
+      // a node died
+      if (stopping) continue;
+      const std::string what = fmt::format("the {} node (pid {}) {}", c->role, c->pid, describe(c->status));
+      if (c->restarts < a.restarts) {
+        ++c->restarts;
+        display.note("vrl up: " + what + fmt::format("; restarting it on port {}", c->port));
+        c->args = {"node", c->role, "--port", std::to_string(c->port)};
+        c->args.insert(c->args.end(), common.begin(), common.end());
+        c->args.insert(c->args.end(), server_keys.begin(), server_keys.end());
+        spawn(*c, exe, (dir / "logs" / (c->role + ".log")).string());
+      } else {
+        display.note("vrl up: " + what);
+        failure = what;
+        if (learner == nullptr) stopping = true;
+        // with a learner, it notices, stops the others and ends with its own message
+      }
+    }
+    display.show(all);
+    if (learner != nullptr && !learner->alive) {
+      rc = WIFEXITED(learner->status) ? WEXITSTATUS(learner->status) : 1;
+      if (!WIFEXITED(learner->status)) failure = "the learner " + describe(learner->status);
+      break;
+    }
+    if (g_stop.load() && !stopping) {
+      stopping = true;
+      display.note("vrl up: stopping (Ctrl-C)");
+      if (learner != nullptr) {
+        // the learner stops the arm, ends the trial and writes its files
+        terminate(*learner, SIGINT);
+        if (!reap(*learner, 15.0)) {
+          terminate(*learner, SIGKILL);
+          reap(*learner, 1.0);
+        }
+        rc = 130;
+      }
+      break;
+    }
+    if (stopping) break;
+  }
+  if (learner != nullptr && learner->alive) {
+    terminate(*learner, SIGINT);
+    reap(*learner, 10.0);
+  }
+  if (learner != nullptr && !learner->state.empty()) display.note(learner->state);
+  teardown("");
+  if (learner != nullptr && rc != 0 && rc != 130) {
+    // the learner's own words on why the run ended
+    std::ifstream log(dir / "logs" / "learner.log");
+    for (std::string line; std::getline(log, line);) {
+      if (line.rfind("vrl: error:", 0) == 0) std::fprintf(stderr, "%s\n", line.c_str());
+    }
+  }
+  if (!failure.empty()) {
+    if (rc == 0) rc = 1;
+    std::fprintf(stderr, "vrl: error: %s; logs in %s\n", failure.c_str(), (dir / "logs").c_str());
+  }
+  return rc;
+}
+
+}  // namespace
+
+void add_up_command(CLI::App& app, std::vector<Command>& out) {
+  auto a = std::make_shared<UpArgs>();
+  auto* cmd = app.add_subcommand("up", "start a local set of nodes (and, with --out, a learning run across them)");
+  cmd->add_option("--env", a->env, "environment (virtual)");
+  cmd->add_option("--seed", a->seed, "random seed (default: the config's run.seed)");
+  cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
+  cmd->add_option("--out", a->out, "run a learning run into this folder (the same files as vrl learn)");
+  cmd->add_option("--max-trials", a->max_trials, "trial cap");
+  cmd->add_flag("--curve", a->curve, "encrypt and authenticate every link with fresh CURVE keys");
+  cmd->add_option("--restarts", a->restarts, "restart a node that dies this many times (default 1)");
+  cmd->add_option("--external", a->external, "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
+  cmd->add_flag("--quiet", a->quiet, "no status line");
+  out.push_back({cmd, [a] { return run_up(*a); }});
+}
+
+}  // namespace vrl::cli

@@ -1,0 +1,58 @@
+#pragma once
+// A node served on its own thread, for tests and benchmarks that need the nodes in one
+// process (vrl node runs the same serve loop as a process).
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "vrl/experiment/config.h"
+#include "vrl/net/nodes.h"
+#include "vrl/net/transport.h"
+
+namespace vrl::net {
+
+/// Builds the node for `role` (robot, device or virtual). Throws core::InputError for
+/// another role.
+std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log);
+
+class NodeThread {
+ public:
+  /// Binds `host:port` (port 0: ephemeral) and starts serving. Events go to the log only
+  /// when `echo` is true.
+  NodeThread(pb::Role role, const experiment::NetParams& local, const ServerSecurity& sec = {}, int port = 0,
+             bool echo = false);
+  /// Ends the serve loop and joins the thread.
+  ~NodeThread();
+  NodeThread(const NodeThread&) = delete;
+  NodeThread& operator=(const NodeThread&) = delete;
+
+  const std::string& endpoint() const { return endpoint_; }
+  /// The port bound.
+  int port() const;
+  /// Ends the serve loop: from outside, the node is gone.
+  void quit();
+  /// The node's state as last reported.
+  std::string state() const;
+  /// The loop's counters; complete once quit() returned.
+  ServeStats stats() const;
+  std::uint64_t refused_clients() const { return refused_.load(); }
+  EventLog& log() { return log_; }
+
+ private:
+  zmq::context_t ctx_;
+  EventLog log_;
+  std::unique_ptr<NodeLogic> node_;
+  std::unique_ptr<Server> server_;
+  std::string endpoint_;
+  std::atomic<std::uint64_t> refused_{0};
+  std::atomic<bool> quit_{false};
+  mutable std::mutex mu_;
+  std::string state_;
+  ServeStats stats_;
+  std::thread thread_;
+};
+
+}  // namespace vrl::net

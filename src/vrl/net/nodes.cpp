@@ -1,0 +1,544 @@
+#include "vrl/net/nodes.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
+#include "vrl/core/units.h"
+#include "vrl/envs/arm_envs.h"
+
+namespace vrl::net {
+
+void validate(const experiment::NetParams& n) {
+  if (n.clock != "lockstep" && n.clock != "realtime") {
+    throw core::InputError("config: net.clock must be \"lockstep\" or \"realtime\" (got \"" + n.clock + "\")");
+  }
+  if (n.bind_host.empty()) throw core::InputError("config: net.bind_host must not be empty");
+  core::require(n.base_port >= 0 && n.base_port <= 65533, "net.base_port", "in [0, 65533]", n.base_port);
+  core::require(n.heartbeat_s > 0.0 && n.heartbeat_s <= 10.0, "net.heartbeat_s", "in (0, 10]", n.heartbeat_s);
+  core::require(n.reply_timeout_s > 0.0 && n.reply_timeout_s <= 60.0, "net.reply_timeout_s", "in (0, 60]",
+                n.reply_timeout_s);
+  core::require(n.resume_timeout_s >= 0.0 && n.resume_timeout_s <= 3600.0, "net.resume_timeout_s",
+                "in [0, 3600]", n.resume_timeout_s);
+  core::require(n.watchdog_s > 0.0 && n.watchdog_s <= 60.0, "net.watchdog_s", "in (0, 60]", n.watchdog_s);
+  core::require(n.max_data_age_s > 0.0, "net.max_data_age_s", "> 0", n.max_data_age_s);
+  core::require(n.x_min_m < n.x_max_m, "net.x_min_m", "< net.x_max_m", n.x_min_m);
+  core::require(n.v_max_m_s > 0.0, "net.v_max_m_s", "> 0", n.v_max_m_s);
+  core::require(n.a_max_m_s2 > 0.0, "net.a_max_m_s2", "> 0", n.a_max_m_s2);
+  core::require(n.max_overruns >= 1, "net.max_overruns", ">= 1", n.max_overruns);
+  core::require(n.max_message_bytes >= 1024 && n.max_message_bytes <= (1 << 24), "net.max_message_bytes",
+                "in [1024, 16777216]", n.max_message_bytes);
+}
+
+experiment::Config config_from_toml(const std::string& text, const std::string& source) {
+  toml::table table;
+  try {
+    table = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw core::InputError(fmt::format("{}: malformed TOML: {}", source, e.description()));
+  }
+  experiment::Config c;
+  core::TomlReader reader(table, source);
+  experiment::visit(reader, c);
+  reader.reject_unknown_keys();
+  experiment::validate(c);
+  validate(c.net);
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+
+EventLog::~EventLog() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void EventLog::open(const std::string& path) {
+  if (file_ != nullptr) std::fclose(file_);
+  file_ = std::fopen(path.c_str(), "a");
+  if (file_ == nullptr) throw core::InputError("cannot open the event log '" + path + "'");
+}
+
+void EventLog::log(std::string_view cause) {
+  ++count_;
+  const double t = monotonic_s();
+  if (echo_) std::fprintf(stderr, "[%.3f] %s: %.*s\n", t, node_.c_str(), static_cast<int>(cause.size()), cause.data());
+  if (file_ != nullptr) {
+    std::fprintf(file_, "[%.3f] %s: %.*s\n", t, node_.c_str(), static_cast<int>(cause.size()), cause.data());
+    std::fflush(file_);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+
+SetPointGuard::SetPointGuard(const experiment::NetParams& net, double control_dt_s)
+    : net_(net), dt_(control_dt_s) {}
+
+void SetPointGuard::reset(double /*home_x_m*/) {
+  started_ = false;
+  last_period_ = 0;
+  last_xdot_ = 0.0;
+  must_stop_ = false;
+}
+
+std::string SetPointGuard::check(const pb::SetPoint& sp, bool lockstep, double delay_s) {
+  must_stop_ = false;
+  // sequence: duplicates and old commands are dropped; a gap in lockstep breaks the trial
+  if (started_ && sp.period() == last_period_) {
+    return fmt::format("duplicated set point for period {} rejected", sp.period());
+  }
+  if (started_ && sp.period() < last_period_) {
+    return fmt::format("out-of-order set point for period {} rejected (period {} already executed)",
+                       sp.period(), last_period_);
+  }
+  must_stop_ = true;
+  if (lockstep && started_ && sp.period() != last_period_ + 1) {
+    return fmt::format("set point for period {} skips period {}", sp.period(), last_period_ + 1);
+  }
+  // age: never move on stale data or a command that waited in a queue
+  min_delay_ = std::min(min_delay_, delay_s);
+  if (!lockstep && delay_s - min_delay_ > net_.watchdog_s) {
+    return fmt::format("stale set point for period {}: it arrived {:.3f} s late (watchdog {} s)", sp.period(),
+                       delay_s - min_delay_, net_.watchdog_s);
+  }
+  if (sp.data_age_s() > net_.max_data_age_s) {
+    return fmt::format("set point for period {} computed from stale data ({:.3f} s old, limit {} s)", sp.period(),
+                       sp.data_age_s(), net_.max_data_age_s);
+  }
+  if (sp.x_m() < net_.x_min_m || sp.x_m() > net_.x_max_m) {
+    return fmt::format("set point x = {:.4f} m outside the workspace [{}, {}] m", sp.x_m(), net_.x_min_m,
+                       net_.x_max_m);
+  }
+  if (std::abs(sp.xdot_m_s()) > net_.v_max_m_s) {
+    return fmt::format("set point velocity {:.3f} m/s exceeds the limit {} m/s", sp.xdot_m_s(), net_.v_max_m_s);
+  }
+  const double accel = (sp.xdot_m_s() - last_xdot_) / dt_;
+  if (std::abs(accel) > net_.a_max_m_s2) {
+    return fmt::format("set point acceleration {:.2f} m/s^2 exceeds the limit {} m/s^2", accel, net_.a_max_m_s2);
+  }
+  if (sp.hold() && sp.xdot_m_s() != 0.0) return "a hold set point must have zero velocity";
+  must_stop_ = false;
+  return {};
+}
+
+void SetPointGuard::accept(const pb::SetPoint& sp) {
+  started_ = true;
+  last_period_ = sp.period();
+  last_xdot_ = sp.xdot_m_s();
+}
+
+// ---------------------------------------------------------------------------------------
+
+namespace {
+
+std::string_view arm_state_name(pb::ArmState s) {
+  switch (s) {
+    case pb::ARM_INACTIVE: return "inactive";
+    case pb::ARM_ACTIVE: return "active";
+    case pb::ARM_STOPPED: return "stopped";
+    case pb::ARM_ESTOPPED: return "estopped";
+    default: return "unspecified";
+  }
+}
+
+void set_refused(pb::Envelope& reply, std::string_view reason) {
+  auto* r = reply.mutable_refused();
+  r->set_reason(std::string(reason));
+  r->set_protocol_min(kProtocolMinVersion);
+  r->set_protocol_max(kProtocolVersion);
+}
+
+void set_ack(pb::Envelope& reply, std::string_view state) { reply.mutable_ack()->set_state(std::string(state)); }
+
+std::string body_name(const pb::Envelope& e) {
+  const auto* field = pb::Envelope::descriptor()->FindFieldByNumber(static_cast<int>(e.body_case()));
+  return field != nullptr ? field->name() : "message";
+}
+
+}  // namespace
+
+RobotNode::RobotNode(const experiment::NetParams& local, EventLog& log) : local_(local), log_(log) {
+  validate(local_);
+}
+
+RobotNode::~RobotNode() = default;
+
+std::string RobotNode::open(const pb::Hello& hello) {
+  try {
+    cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
+    physics::ArmParams a = cfg_.hardware.arm;
+    a.timestep_s = cfg_.timing.physics_dt_s;
+    a.pole.enabled = false;
+    if (a.model_path.empty()) a.model_path = physics::bundled_model_path(false);
+    world_ = std::make_unique<physics::ArmWorld>(a);
+  } catch (const core::InputError& e) {
+    world_.reset();
+    return std::string("robot cannot start the run: ") + e.what();
+  }
+  // the workspace is the robot's own limit, narrowed to what the arm can reach
+  experiment::NetParams eff = local_;
+  eff.x_min_m = std::max(eff.x_min_m, world_->hand_x_min_m());
+  eff.x_max_m = std::min(eff.x_max_m, world_->hand_x_max_m());
+  guard_ = std::make_unique<SetPointGuard>(eff, cfg_.timing.control_dt_s);
+  local_ = eff;
+  lockstep_ = hello.clock() != pb::REALTIME;
+  physics_per_control_ = core::steps_per(cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s);
+  state_ = pb::ARM_INACTIVE;
+  return {};
+}
+
+void RobotNode::limits(pb::SafetyLimits& out) const {
+  out.set_x_min_m(local_.x_min_m);
+  out.set_x_max_m(local_.x_max_m);
+  out.set_v_max_m_s(local_.v_max_m_s);
+  out.set_a_max_m_s2(local_.a_max_m_s2);
+  out.set_watchdog_s(local_.watchdog_s);
+}
+
+std::string_view RobotNode::state() const { return arm_state_name(state_); }
+
+void RobotNode::controlled_stop(pb::ArmState to, std::string_view cause) {
+  // simulation: hold the hand where it is; a real controller decelerates within its limits
+  if (world_ != nullptr) {
+    const double x = std::clamp(world_->hand_x_m(), world_->hand_x_min_m(), world_->hand_x_max_m());
+    world_->command_hand(x, 0.0, 0.0);
+  }
+  if (state_ == pb::ARM_ESTOPPED) to = pb::ARM_ESTOPPED;  // a stop is only lifted by a new session
+  state_ = to;
+  event_ = std::string(cause);
+  log_.log(fmt::format("safety: {} -> arm {}", cause, arm_state_name(state_)));
+}
+
+void RobotNode::stop(std::string_view reason) {
+  controlled_stop(pb::ARM_ESTOPPED, fmt::format("stop requested: {}", reason));
+}
+
+void RobotNode::tick(double now_s) {
+  if (state_ == pb::ARM_ACTIVE && now_s - last_command_s_ > local_.watchdog_s) {
+    controlled_stop(pb::ARM_STOPPED, fmt::format("watchdog: no set point for {:.3f} s (limit {} s)",
+                                                 now_s - last_command_s_, local_.watchdog_s));
+  }
+}
+
+void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) {
+  if (world_ == nullptr) {
+    set_refused(reply, "robot: no run configured");
+    return;
+  }
+  if (req.has_trial_start()) {
+    if (state_ == pb::ARM_ESTOPPED) {
+      set_refused(reply, "robot: stopped by request (" + event_ + "); open a new session to move again");
+      return;
+    }
+    const auto& ts = req.trial_start();
+    try {
+      world_->reset(ts.home_x_m(), ts.theta0_rad());
+      world_->command_hand(ts.home_x_m());
+    } catch (const core::InputError& e) {
+      set_refused(reply, std::string("robot: cannot start the trial: ") + e.what());
+      return;
+    }
+    guard_->reset(ts.home_x_m());
+    home_x_m_ = ts.home_x_m();
+    state_ = pb::ARM_ACTIVE;
+    event_.clear();
+    last_command_s_ = now_s;
+    set_ack(reply, state());
+    return;
+  }
+  if (!req.has_set_point()) {
+    set_refused(reply, "robot: does not handle " + body_name(req));
+    return;
+  }
+  const auto& sp = req.set_point();
+  auto* out = reply.mutable_robot_state();
+  out->Clear();
+  out->set_period(sp.period());
+  if (state_ != pb::ARM_ACTIVE) {
+    // no motion while stopped: report why, once per command
+    out->set_event("refused: the arm is " + std::string(state()) + (event_.empty() ? "" : " (" + event_ + ")"));
+  } else {
+    const std::string cause = guard_->check(sp, lockstep_, now_s - req.stamp_s());
+    if (!cause.empty()) {
+      if (guard_->must_stop()) {
+        controlled_stop(pb::ARM_STOPPED, cause);
+      } else {
+        log_.log("safety: " + cause);
+      }
+      out->set_event(cause);
+    } else {
+      guard_->accept(sp);
+      last_command_s_ = now_s;
+      const double h = cfg_.timing.physics_dt_s;
+      const int n = physics_per_control_;
+      out->mutable_truth_t_s()->Reserve(n);
+      out->mutable_truth_x_m()->Reserve(n);
+      out->mutable_truth_z_m()->Reserve(n);
+      if (sp.hold()) {
+        // warm-up: the hand is held at home and the simulation does not advance
+        for (int k = 1; k <= n; ++k) {
+          out->add_truth_t_s(sp.t_s() + k * h);
+          out->add_truth_x_m(world_->hand_x_m());
+          out->add_truth_z_m(world_->hand_z_m());
+        }
+      } else {
+        world_->command_hand(sp.x_m(), sp.xdot_m_s(), 0.0);
+        for (int k = 0; k < n; ++k) {
+          world_->step(h);
+          out->add_truth_t_s(sp.t_s() + (k + 1) * h);
+          out->add_truth_x_m(world_->hand_x_m());
+          out->add_truth_z_m(world_->hand_z_m());
+        }
+      }
+    }
+  }
+  out->set_t_s(sp.t_s() + cfg_.timing.control_dt_s);
+  out->set_hand_x_m(world_->hand_x_m());
+  out->set_hand_xdot_m_s(world_->hand_xdot_m_s());
+  out->set_state(state_);
+  out->set_source_stamp_s(monotonic_s());
+}
+
+// ---------------------------------------------------------------------------------------
+
+std::string DeviceNode::open(const pb::Hello& hello) {
+  try {
+    const auto cfg = config_from_toml(hello.config_toml(), "the learner's config");
+    device_ = std::make_unique<devices::SimHapticDevice>(cfg.hardware.device);
+  } catch (const core::InputError& e) {
+    device_.reset();
+    return std::string("device cannot start the run: ") + e.what();
+  }
+  // the embedded run's sensor stream, so that the networked run reproduces it
+  rng_ = core::Rng(envs::sensor_seed(hello.run_seed()));
+  stopped_ = false;
+  return {};
+}
+
+std::string_view DeviceNode::state() const {
+  if (stopped_) return "stopped";
+  if (device_ == nullptr) return "idle";
+  return devices::to_string(device_->state());
+}
+
+void DeviceNode::stop(std::string_view reason) {
+  stopped_ = true;
+  if (device_ != nullptr) device_->deactivate();
+  log_.log(fmt::format("stop requested: {} -> device stopped", reason));
+}
+
+void DeviceNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope& reply) {
+  if (device_ == nullptr) {
+    set_refused(reply, "device: no run configured");
+    return;
+  }
+  if (stopped_) {
+    set_refused(reply, "device: stopped by request; open a new session");
+    return;
+  }
+  if (req.has_trial_start()) {
+    // a trial restarts simulated time, so the device restarts its schedule (as VirtualEnv::begin)
+    device_->deactivate();
+    device_->configure();
+    device_->activate();
+    set_ack(reply, state());
+    return;
+  }
+  if (!req.has_device_input()) {
+    set_refused(reply, "device: does not handle " + body_name(req));
+    return;
+  }
+  const auto& in = req.device_input();
+  for (int i = 0; i < in.truth_t_s_size(); ++i) {
+    device_->sample(in.truth_t_s(i), in.truth_x_m(i), 0.0, in.truth_z_m(i), rng_);
+  }
+  const auto r = device_->latest(in.t_s());
+  auto* out = reply.mutable_device_reading();
+  out->Clear();
+  out->set_period(in.period());
+  out->set_t_capture_s(r.t_s);
+  out->set_reading_seq(r.seq);
+  out->set_x_m(r.x_m);
+  out->set_y_m(r.y_m);
+  out->set_z_m(r.z_m);
+  out->set_valid(r.valid);
+  out->set_source_stamp_s(monotonic_s());
+  if (device_->state() == devices::Lifecycle::kError) out->set_error(std::string(device_->error()));
+}
+
+// ---------------------------------------------------------------------------------------
+
+std::string VirtualNode::open(const pb::Hello& hello) {
+  try {
+    cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
+    integrator_ = tasks::parse_integrator(cfg_.task.pendulum.integrator);
+    hand_ = std::make_unique<devices::HandEstimator>(cfg_.hardware.hand_estimator);
+  } catch (const core::InputError& e) {
+    hand_.reset();
+    return std::string("virtual space cannot start the run: ") + e.what();
+  }
+  stopped_ = false;
+  in_trial_ = false;
+  return {};
+}
+
+std::string_view VirtualNode::state() const {
+  if (stopped_) return "stopped";
+  if (hand_ == nullptr) return "idle";
+  return in_trial_ ? "running" : "ready";
+}
+
+void VirtualNode::stop(std::string_view reason) {
+  stopped_ = true;
+  in_trial_ = false;
+  log_.log(fmt::format("stop requested: {} -> virtual space frozen", reason));
+}
+
+void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope& reply) {
+  if (hand_ == nullptr) {
+    set_refused(reply, "virtual: no run configured");
+    return;
+  }
+  if (stopped_) {
+    set_refused(reply, "virtual: stopped by request; open a new session");
+    return;
+  }
+  if (req.has_trial_start()) {
+    pendulum_ = {req.trial_start().theta0_rad(), 0.0};
+    hand_->reset();
+    in_trial_ = true;
+    set_ack(reply, state());
+    return;
+  }
+  if (!req.has_virtual_input()) {
+    set_refused(reply, "virtual: does not handle " + body_name(req));
+    return;
+  }
+  const auto& in = req.virtual_input();
+  const auto& r = in.reading();
+  devices::DeviceReading reading{r.t_capture_s(), r.reading_seq(), r.x_m(), r.y_m(), r.z_m(), r.valid()};
+  const double t = in.t_s();
+  hand_->update(t, reading);
+  const auto e = hand_->estimate(t);
+  auto* out = reply.mutable_virtual_state();
+  out->set_period(in.period());
+  out->set_t_s(t);
+  out->set_valid(e.valid);
+  if (e.valid) {
+    // eq. (1) driven by the measured hand; t = 0 is the trial's first state
+    if (t > 0.0) pendulum_ = tasks::step(cfg_.task.pendulum, integrator_, pendulum_, e.x_ddot_m_s2);
+    out->set_x_m(e.x_m);
+    out->set_x_dot_m_s(e.x_dot_m_s);
+  }
+  out->set_theta_rad(pendulum_.theta_rad);
+  out->set_theta_dot_rad_s(pendulum_.theta_dot_rad_s);
+}
+
+// ---------------------------------------------------------------------------------------
+
+ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOptions& options) {
+  ServeStats stats;
+  Decoder decoder(server.max_bytes());
+  // one reply envelope per request type, so that the oneof keeps its storage between requests
+  std::array<pb::Envelope, 32> replies;
+  std::uint64_t session = 0;
+  std::uint64_t next_session = static_cast<std::uint64_t>(monotonic_s() * 1e3) << 16;
+  std::uint64_t last_seq = 0;
+  std::uint64_t seq = 0;
+  std::string shown;
+  const auto report = [&] {
+    if (options.on_state && node.state() != shown) {
+      shown = std::string(node.state());
+      options.on_state(shown);
+    }
+  };
+  report();
+  while (options.quit == nullptr || !options.quit->load()) {
+    node.tick(monotonic_s());
+    report();
+    if (!server.receive(options.poll_s)) continue;
+    const double now = monotonic_s();
+    const pb::Envelope* req = nullptr;
+    const auto status = decoder.decode(server.data(), server.size(), req);
+    pb::Envelope& out = replies[req != nullptr ? static_cast<std::size_t>(req->body_case()) % replies.size() : 0];
+    out.set_protocol(kProtocolVersion);
+    out.set_seq(++seq);
+    out.set_stamp_s(now);
+    out.set_session(session);
+    out.set_reply_to(req != nullptr ? req->seq() : 0);
+    if (req == nullptr) {
+      const auto n = decoder.rejects().total();
+      if (n <= 10 || n % 1000 == 0) {
+        log.log(fmt::format("rejected a {} message of {} bytes ({} rejected so far)", to_string(status),
+                            server.size(), n));
+      }
+      if (status == DecodeStatus::kVersion) {
+        set_refused(out, version_mismatch(decoder.last_protocol(), decoder.last_protocol()));
+      } else {
+        set_refused(out, fmt::format("rejected: {} message", to_string(status)));
+      }
+      server.reply(out);
+      continue;
+    }
+    ++stats.requests;
+    if (req->has_hello()) {
+      const auto& h = req->hello();
+      const std::uint32_t v = negotiate(h.protocol_min(), h.protocol_max());
+      std::string why;
+      if (v == 0) {
+        why = version_mismatch(h.protocol_min(), h.protocol_max());
+      } else if (h.expect() != pb::ROLE_UNSPECIFIED && h.expect() != node.role()) {
+        why = fmt::format("this node is the {}, not the {}", role_name(node.role()), role_name(h.expect()));
+      } else {
+        why = node.open(h);
+      }
+      if (!why.empty()) {
+        log.log(fmt::format("refused a session from '{}': {}", h.name(), why));
+        set_refused(out, why);
+        ++stats.refused;
+      } else {
+        session = ++next_session;
+        last_seq = req->seq();
+        auto* w = out.mutable_welcome();
+        w->set_protocol(v);
+        w->set_role(node.role());
+        w->set_name(std::string(role_name(node.role())));
+        w->set_session(session);
+        w->set_server_time_s(now);
+        node.limits(*w->mutable_limits());
+        out.set_session(session);
+        log.log(fmt::format("session {} opened by '{}' ({}, protocol {})", session, h.name(), role_name(h.role()), v));
+      }
+    } else if (req->has_stop()) {
+      // a stop is obeyed from any client that got through authentication, session or not
+      node.stop(req->stop().reason());
+      set_ack(out, node.state());
+    } else if (req->has_heartbeat()) {
+      set_ack(out, node.state());
+    } else if (session == 0 || req->session() != session) {
+      set_refused(out, session == 0 ? std::string("no open session: send Hello first")
+                                    : fmt::format("session {} is not open (the open one is {})", req->session(), session));
+      ++stats.refused;
+    } else if (req->seq() <= last_seq) {
+      const auto why = fmt::format("{} message seq {} rejected (last was {})",
+                                   req->seq() == last_seq ? "duplicated" : "out-of-order", req->seq(), last_seq);
+      log.log(why);
+      set_refused(out, why);
+      ++stats.refused;
+    } else {
+      last_seq = req->seq();
+      node.handle(*req, now, out);
+      if (out.has_refused()) ++stats.refused;
+    }
+    server.reply(out);
+    report();
+  }
+  stats.rejects = decoder.rejects();
+  stats.bad_frames = server.bad_frames();
+  return stats;
+}
+
+}  // namespace vrl::net

@@ -1,0 +1,95 @@
+#pragma once
+// Framing and checking of vrl's network messages (proto/vrl_net.proto, docs/protocol.md).
+// Every received frame goes through Decoder::decode before any node looks at it: oversized,
+// truncated or malformed frames, unknown versions and non-finite numbers are rejected and
+// counted, never trusted.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "vrl_net.pb.h"
+
+namespace vrl::net {
+
+/// The protocol version this build speaks. A peer speaking no version in common is refused.
+inline constexpr std::uint32_t kProtocolVersion = 1;
+/// The oldest version this build still speaks.
+inline constexpr std::uint32_t kProtocolMinVersion = 1;
+/// Default largest accepted message, in bytes (net.max_message_bytes).
+inline constexpr std::size_t kDefaultMaxMessageBytes = 65536;
+
+/// Why a frame was rejected (kOk when it was accepted).
+enum class DecodeStatus {
+  kOk,
+  kOversized,    ///< larger than the limit
+  kMalformed,    ///< not a valid Envelope (truncated, bad wire format)
+  kVersion,      ///< Envelope.protocol is not a version this build speaks
+  kNoBody,       ///< no message in the Envelope's body
+  kBadValue,     ///< a number is not finite, or a repeated field is inconsistent
+};
+
+/// Lower-case name of a status, for logs and counters.
+std::string_view to_string(DecodeStatus s);
+
+/// Counters of rejected frames, by cause.
+struct RejectCounts {
+  std::uint64_t oversized = 0;
+  std::uint64_t malformed = 0;
+  std::uint64_t version = 0;
+  std::uint64_t no_body = 0;
+  std::uint64_t bad_value = 0;
+  /// All rejected frames.
+  std::uint64_t total() const { return oversized + malformed + version + no_body + bad_value; }
+  void count(DecodeStatus s);
+};
+
+/// Parses frames into an Envelope that lives on an arena with a preallocated first block, so
+/// that decoding a normal message does not touch the heap. The returned Envelope stays valid
+/// until the next decode() on the same Decoder.
+class Decoder {
+ public:
+  explicit Decoder(std::size_t max_bytes = kDefaultMaxMessageBytes);
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+
+  /// Decodes one frame. On kOk, `out` points at the message; otherwise it is null and the
+  /// rejection has been counted.
+  DecodeStatus decode(const void* data, std::size_t size, const pb::Envelope*& out);
+
+  const RejectCounts& rejects() const { return rejects_; }
+  std::size_t max_bytes() const { return max_bytes_; }
+  /// The Envelope.protocol of the last frame rejected for its version (for the message).
+  std::uint32_t last_protocol() const { return last_protocol_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::size_t max_bytes_;
+  RejectCounts rejects_;
+  std::uint32_t last_protocol_ = 0;
+};
+
+/// Checks the semantic rules the wire format cannot express: every number finite, repeated
+/// truth arrays of equal length, roles in range. Returns kOk or kBadValue.
+DecodeStatus check_values(const pb::Envelope& e);
+
+/// Serialises `e` into `buf` (capacity `cap`); returns the size, or 0 when it does not fit.
+std::size_t encode(const pb::Envelope& e, void* buf, std::size_t cap);
+
+/// Lower-case name of a role ("robot", "device", ...).
+std::string_view role_name(pb::Role r);
+/// The role of a name; ROLE_UNSPECIFIED for an unknown name.
+pb::Role role_from_name(std::string_view name);
+
+/// The message naming a version mismatch, the same text on both sides.
+std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max);
+
+/// Picks the version to speak with a peer speaking [peer_min, peer_max]; 0 when none.
+std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max);
+
+}  // namespace vrl::net

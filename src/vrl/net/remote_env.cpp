@@ -1,0 +1,358 @@
+#include "vrl/net/remote_env.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "vrl/core/check.h"
+#include "vrl/core/units.h"
+#include "vrl/envs/arm_envs.h"
+#include "vrl/tasks/pendulum.h"
+
+namespace vrl::net {
+
+// one node's link: a client, its session, and one request envelope per message type (so a
+// message's storage is reused from period to period)
+struct RemoteEnv::Link {
+  pb::Role role;
+  std::unique_ptr<Client> client;
+  std::uint64_t session = 0;
+  bool up = false;
+  double offset_s = 0.0;  // the node's monotonic clock minus ours, estimated at Hello
+  pb::Envelope hello, trial, work, heartbeat, stop;
+  LinkStats stats;
+};
+
+RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
+    : c_(c),
+      options_(options),
+      config_toml_(experiment::to_toml(c)),
+      steps_per_decision_(core::steps_per(c.timing.control_dt_s, c.timing.decision_dt_s)) {
+  experiment::validate(c_);
+  validate(c_.net);
+  realtime_ = c_.net.clock == "realtime";
+  ctx_ = std::make_unique<zmq::context_t>(1);
+  const auto max_bytes = static_cast<std::size_t>(c_.net.max_message_bytes);
+  const std::pair<pb::Role, const std::string*> nodes[] = {{pb::ROBOT, &options_.endpoints.robot},
+                                                           {pb::DEVICE, &options_.endpoints.device},
+                                                           {pb::VIRTUAL, &options_.endpoints.virt}};
+  for (const auto& [role, ep] : nodes) {
+    if (ep->empty()) throw core::InputError(fmt::format("no endpoint given for the {} node", role_name(role)));
+    auto l = std::make_unique<Link>();
+    l->role = role;
+    l->client = std::make_unique<Client>(*ctx_, *ep, options_.security, max_bytes);
+    l->stats.role = std::string(role_name(role));
+    auto* h = l->hello.mutable_hello();
+    h->set_protocol_min(kProtocolMinVersion);
+    h->set_protocol_max(kProtocolVersion);
+    h->set_role(pb::LEARNER);
+    h->set_expect(role);
+    h->set_name(options_.name);
+    h->set_clock(realtime_ ? pb::REALTIME : pb::LOCKSTEP);
+    h->set_run_seed(static_cast<std::uint64_t>(c_.run.seed));
+    h->set_config_toml(config_toml_);
+    l->heartbeat.mutable_heartbeat();
+    l->stop.mutable_stop()->set_from(pb::LEARNER);
+    links_.push_back(std::move(l));
+  }
+  if (realtime_) timing_.reserve(static_cast<std::size_t>(3600.0 / c_.timing.control_dt_s));
+}
+
+RemoteEnv::~RemoteEnv() {
+  stop_all("the learner finished");
+  if (realtime_ && !options_.timing_csv.empty()) {
+    if (std::FILE* f = std::fopen(options_.timing_csv.c_str(), "w")) {
+      const auto text = timing_.csv();
+      std::fwrite(text.data(), 1, text.size(), f);
+      std::fclose(f);
+    }
+  }
+}
+
+std::vector<LinkStats> RemoteEnv::link_stats() const {
+  std::vector<LinkStats> out;
+  for (const auto& l : links_) {
+    auto s = l->stats;
+    s.rejected_replies = l->client->rejects().total();
+    out.push_back(s);
+  }
+  return out;
+}
+
+void RemoteEnv::stop_all(const std::string& reason) {
+  for (auto& l : links_) {
+    if (!l->up) continue;
+    l->stop.mutable_stop()->set_reason(reason);
+    l->stop.set_session(l->session);
+    l->client->request(l->stop, std::min(0.2, c_.net.reply_timeout_s));
+    l->up = false;
+  }
+}
+
+bool RemoteEnv::open(Link& l, double deadline_s) {
+  for (;;) {
+    const double t0 = monotonic_s();
+    const pb::Envelope* r = l.client->request(l.hello, c_.net.reply_timeout_s);
+    const double t1 = monotonic_s();
+    if (r != nullptr && r->has_refused()) {
+      // a refusal is an answer: the node is there but will not take this run
+      throw core::InputError(fmt::format("the {} node at {} refused the session: {}", role_name(l.role),
+                                         l.client->endpoint(), r->refused().reason()));
+    }
+    if (r != nullptr && r->has_welcome()) {
+      const auto& w = r->welcome();
+      if (negotiate(w.protocol(), w.protocol()) == 0) {
+        throw core::InputError(fmt::format("the {} node at {}: {}", role_name(l.role), l.client->endpoint(),
+                                           version_mismatch(w.protocol(), w.protocol())));
+      }
+      l.session = w.session();
+      l.offset_s = w.server_time_s() - 0.5 * (t0 + t1);
+      l.up = true;
+      ++l.stats.sessions;
+      return true;
+    }
+    ++l.stats.timeouts;
+    // drop whatever is queued for a dead peer and try again until the deadline
+    l.client->reconnect();
+    if (monotonic_s() >= deadline_s || stop_requested()) return false;
+  }
+}
+
+bool RemoteEnv::open_all(double wait_s) {
+  const double deadline = monotonic_s() + wait_s;
+  for (auto& l : links_) {
+    if (l->up) continue;
+    // the others were told to stop when this one was lost: every session is reopened
+    if (!open(*l, deadline)) {
+      fault_ = fmt::format("the {} node at {} did not answer within {} s", role_name(l->role), l->client->endpoint(),
+                           wait_s);
+      if (options_.log) options_.log->log(fault_);
+      return false;
+    }
+  }
+  return true;
+}
+
+void RemoteEnv::lose(Link& l, const std::string& why) {
+  fault_ = why;
+  if (options_.log) options_.log->log("link: " + why + "; stopping every node");
+  l.up = false;
+  // the others go to their safe state; all sessions are reopened at the next trial
+  stop_all(why);
+  for (auto& other : links_) other->up = false;
+  pending_fault_ = true;
+}
+
+const pb::Envelope* RemoteEnv::exchange(Link& l, pb::Envelope& req) {
+  req.set_session(l.session);
+  ++l.stats.requests;
+  const pb::Envelope* r = l.client->request(req, c_.net.reply_timeout_s);
+  if (r == nullptr) {
+    ++l.stats.timeouts;
+    lose(l, fmt::format("the {} node at {} went silent (no reply within {} s)", role_name(l.role),
+                        l.client->endpoint(), c_.net.reply_timeout_s));
+    return nullptr;
+  }
+  if (r->has_refused()) {
+    fault_ = fmt::format("the {} node refused a request: {}", role_name(l.role), r->refused().reason());
+    if (options_.log) options_.log->log(fault_);
+    // a refusal means the node left its session (stopped, or replaced): open it again next trial
+    l.up = false;
+    pending_fault_ = true;
+    return nullptr;
+  }
+  return r;
+}
+
+bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
+                       double& x_measured_m) {
+  Link& robot = *links_[0];
+  Link& device = *links_[1];
+  Link& virt = *links_[2];
+  // robot: one set point, the hand after the period (and its truth, in simulation)
+  auto* sp = robot.work.mutable_set_point();
+  sp->set_period(index);
+  sp->set_t_s(t_start_s);
+  sp->set_x_m(x_m);
+  sp->set_xdot_m_s(xdot_m_s);
+  sp->set_hold(hold);
+  sp->set_data_age_s(realtime_ && !hold ? std::max(0.0, monotonic_s() - obs_stamp_s_) : 0.0);
+  const pb::Envelope* r = exchange(robot, robot.work);
+  if (r == nullptr) return false;
+  if (!r->has_robot_state()) {
+    lose(robot, "the robot node answered a set point with the wrong message");
+    return false;
+  }
+  const auto& rs = r->robot_state();
+  if (!rs.event().empty() || rs.state() != pb::ARM_ACTIVE) {
+    fault_ = "robot: " + (rs.event().empty() ? std::string("the arm is not active") : rs.event());
+    if (options_.log) options_.log->log("safety: " + fault_);
+    pending_fault_ = true;
+    return false;
+  }
+  // device: the hand truth of the period, and its newest reading at the period's end
+  auto* di = device.work.mutable_device_input();
+  di->set_period(index);
+  di->set_t_s(t_end_s);
+  *di->mutable_truth_t_s() = rs.truth_t_s();
+  *di->mutable_truth_x_m() = rs.truth_x_m();
+  *di->mutable_truth_z_m() = rs.truth_z_m();
+  r = exchange(device, device.work);
+  if (r == nullptr) return false;
+  if (!r->has_device_reading()) {
+    lose(device, "the device node answered with the wrong message");
+    return false;
+  }
+  if (!r->device_reading().error().empty()) {
+    fault_ = "device: " + r->device_reading().error();
+    pending_fault_ = true;
+    return false;
+  }
+  const double reading_stamp = r->device_reading().source_stamp_s() - device.offset_s;
+  // virtual space: the reading in, the state the learner sees out
+  auto* vi = virt.work.mutable_virtual_input();
+  vi->set_period(index);
+  vi->set_t_s(t_end_s);
+  *vi->mutable_reading() = r->device_reading();
+  r = exchange(virt, virt.work);
+  if (r == nullptr) return false;
+  if (!r->has_virtual_state()) {
+    lose(virt, "the virtual node answered with the wrong message");
+    return false;
+  }
+  const auto& vs = r->virtual_state();
+  obs_valid_ = vs.valid();
+  x_measured_m = 0.0;
+  if (obs_valid_) {
+    obs_ = {vs.theta_rad(), vs.theta_dot_rad_s(), vs.x_m(), vs.x_dot_m_s()};
+    x_measured_m = vs.x_m();
+    obs_stamp_s_ = reading_stamp;
+  }
+  return true;
+}
+
+envs::Observation RemoteEnv::reset(core::Rng& rng) {
+  const double theta0 = core::deg_to_rad(c_.task.theta0_std_deg) * rng.normal();
+  ++trial_;
+  if (gave_up_) {
+    // the lost node's message stays the fault of every later trial
+    pending_fault_ = true;
+    return obs_;
+  }
+  pending_fault_ = false;
+  fault_.clear();
+  const bool all_up = std::all_of(links_.begin(), links_.end(), [](const auto& l) { return l->up; });
+  if (!all_up && !open_all(c_.net.resume_timeout_s)) {
+    // a lost node that does not return ends the run: every later trial is void at once
+    if (ever_open_ || !stop_requested()) gave_up_ = true;
+    pending_fault_ = true;
+    return obs_;
+  }
+  if (!all_up && ever_open_ && options_.log) options_.log->log(fmt::format("every node is back; resuming at trial {}", trial_));
+  ever_open_ = true;
+  for (auto& l : links_) {
+    auto* ts = l->trial.mutable_trial_start();
+    ts->set_trial(trial_);
+    ts->set_theta0_rad(theta0);
+    ts->set_home_x_m(0.0);
+    if (exchange(*l, l->trial) == nullptr) return obs_;
+  }
+  move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, c_.task.planner.move_duration_s);
+  t_in_move_s_ = 0.0;
+  period_ = 0;
+  // the sensors run on the held pose before release, so the first estimate is valid
+  const double dt = c_.timing.control_dt_s;
+  const int periods = std::max(1, static_cast<int>(std::lround(c_.hardware.warmup_s / dt)));
+  if (realtime_) clock_.start(monotonic_s(), dt);
+  double x_meas = 0.0;
+  for (int p = periods; p > 0; --p) {
+    const double t0 = -p * dt;
+    if (realtime_) clock_.wait_next();
+    if (!period(1 - p, t0, t0 + dt, true, 0.0, 0.0, x_meas)) return obs_;
+  }
+  t_s_ = 0.0;
+  if (!obs_valid_) {
+    throw core::InputError(fmt::format("virtual environment: no valid measurement after the {} s warm-up; raise "
+                                       "hardware.warmup_s or the sensor rate",
+                                       c_.hardware.warmup_s));
+  }
+  return obs_;
+}
+
+envs::StepResult RemoteEnv::step(double u_m, core::Rng& /*rng*/) {
+  envs::StepResult r;
+  // never command the arm from an invalid measurement, a non-finite action or a broken link
+  if (pending_fault_ || !obs_valid_ || !std::isfinite(u_m) || stop_requested()) {
+    if (stop_requested()) {
+      fault_ = "stopped by request";
+      stop_all(fault_);
+    } else if (!pending_fault_) {
+      fault_ = !obs_valid_ ? "measurement invalid before the decision" : "action is not finite";
+    }
+    r.status = envs::StepStatus::kFault;
+    r.obs = obs_;
+    return r;
+  }
+  const auto start = move_.at(t_in_move_s_);
+  move_ = robot::MinJerkMove(start, start.x_m + u_m, c_.task.planner.move_duration_s);
+  t_in_move_s_ = 0.0;
+  const double dt = c_.timing.control_dt_s;
+  for (int i = 0; i < steps_per_decision_; ++i) {
+    // the same linear interpolation between 20 ms set points as the embedded environment
+    const auto sp = move_.at(t_in_move_s_);
+    const double x_next = move_.at(t_in_move_s_ + dt).x_m;
+    double x_meas = 0.0;
+    double late = 0.0;
+    if (realtime_) late = clock_.wait_next();
+    const double t_sent = monotonic_s();
+    const bool ok = period(++period_, t_s_, t_s_ + dt, false, sp.x_m, (x_next - sp.x_m) / dt, x_meas);
+    if (realtime_) {
+      const double t_done = monotonic_s();
+      PeriodTiming pt;
+      pt.trial = trial_;
+      pt.period = period_;
+      pt.wake_late_s = late;
+      pt.cycle_s = t_done - t_sent;
+      pt.latency_s = t_sent - obs_stamp_s_;
+      pt.overrun = t_done > clock_.deadline_s() + dt;
+      timing_.add(pt);
+      overruns_in_a_row_ = pt.overrun ? overruns_in_a_row_ + 1 : 0;
+      if (pt.overrun && options_.log) {
+        options_.log->log(fmt::format("overrun: period {} of trial {} ended {:.3f} ms after its deadline", period_,
+                                      trial_, (t_done - clock_.deadline_s() - dt) * 1e3));
+      }
+      if (overruns_in_a_row_ >= c_.net.max_overruns) {
+        fault_ = fmt::format("{} overruns in a row: stopping the robot", overruns_in_a_row_);
+        if (options_.log) options_.log->log("safety: " + fault_);
+        stop_all(fault_);
+        overruns_in_a_row_ = 0;
+        pending_fault_ = true;
+        r.status = envs::StepStatus::kFault;
+        break;
+      }
+    }
+    if (!ok) {
+      r.status = envs::StepStatus::kFault;
+      break;
+    }
+    t_in_move_s_ += dt;
+    t_s_ += dt;
+    ++r.control_steps;
+    if (observer_ != nullptr) observer_->on_control_step({t_s_, sp.x_m, x_meas, obs_.theta_rad});
+    if (!obs_valid_) {
+      fault_ = "measurement became invalid (sensor stale or dropped out)";
+      r.status = envs::StepStatus::kFault;
+      break;
+    }
+    if (tasks::failed(c_.task.failure, obs_.theta_rad, obs_.x_m)) {
+      r.status = envs::StepStatus::kFailed;
+      break;
+    }
+  }
+  r.obs = obs_;
+  return r;
+}
+
+}  // namespace vrl::net

@@ -1,0 +1,116 @@
+#pragma once
+// The virtual environment with its parts in other processes: RemoteEnv implements envs::Env,
+// so experiment::run_learning runs unchanged whether its environment is embedded or remote.
+// It is the "computer for learning and control" of the paper: it plans each decision's
+// minimum-jerk move, sends one set point per control period to the robot node, relays the
+// simulated hand truth to the device node and the device reading to the virtual-space node,
+// and returns the virtual space's state to the learner.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vrl/envs/env.h"
+#include "vrl/experiment/config.h"
+#include "vrl/net/nodes.h"
+#include "vrl/net/realtime.h"
+#include "vrl/net/transport.h"
+#include "vrl/robot/min_jerk.h"
+
+namespace vrl::net {
+
+/// Where the nodes listen.
+struct Endpoints {
+  std::string robot;
+  std::string device;
+  std::string virt;
+};
+
+struct RemoteOptions {
+  Endpoints endpoints;
+  ClientSecurity security;
+  /// Set asynchronously to stop: the current decision ends as a fault and every node is
+  /// sent Stop.
+  const std::atomic<bool>* stop = nullptr;
+  /// Safety events and link faults (the caller's; may be null).
+  EventLog* log = nullptr;
+  /// Realtime: every control period's timing is written here as CSV (empty: not written).
+  std::string timing_csv;
+  /// Name in Hello, for the nodes' logs.
+  std::string name = "learner";
+};
+
+/// Per-link counters.
+struct LinkStats {
+  std::string role;
+  std::uint64_t requests = 0;
+  std::uint64_t timeouts = 0;
+  std::uint64_t rejected_replies = 0;  ///< replies that failed decoding
+  std::uint64_t sessions = 0;          ///< sessions opened (1 + reconnections)
+};
+
+class RemoteEnv final : public envs::Env {
+ public:
+  /// Checks the config (throws core::InputError) and prepares the links; nothing is sent
+  /// until the first reset().
+  RemoteEnv(const experiment::Config& c, const RemoteOptions& options);
+  /// Sends Stop to every node (best effort), so the arm is left stopped.
+  ~RemoteEnv() override;
+
+  std::string_view name() const override { return "virtual"; }
+  /// Opens the sessions if needed (waiting up to net.resume_timeout_s for silent nodes), then
+  /// starts a trial on every node and runs the sensors' warm-up. When a node does not return,
+  /// the trial is void: the next step() reports kFault and gave_up() turns true.
+  envs::Observation reset(core::Rng& rng) override;
+  envs::StepResult step(double u_m, core::Rng& rng) override;
+  int control_steps_per_decision() const override { return steps_per_decision_; }
+  double control_dt_s() const override { return c_.timing.control_dt_s; }
+
+  /// Why the last step ended with kFault.
+  const std::string& fault() const { return fault_; }
+  /// True when a lost node did not return within net.resume_timeout_s: the run cannot go on.
+  bool gave_up() const { return gave_up_; }
+  /// Sends Stop to every node with an open session.
+  void stop_all(const std::string& reason);
+  std::vector<LinkStats> link_stats() const;
+  /// Realtime timing so far (empty in lockstep).
+  const TimingLog& timing() const { return timing_; }
+
+ private:
+  struct Link;
+  bool open_all(double wait_s);
+  bool open(Link& l, double deadline_s);
+  const pb::Envelope* exchange(Link& l, pb::Envelope& req);
+  void lose(Link& l, const std::string& why);
+  bool period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
+              double& x_measured_m);
+  bool stop_requested() const { return options_.stop != nullptr && options_.stop->load(); }
+
+  experiment::Config c_;
+  RemoteOptions options_;
+  std::string config_toml_;
+  bool realtime_ = false;
+  std::unique_ptr<zmq::context_t> ctx_;
+  std::vector<std::unique_ptr<Link>> links_;
+  int steps_per_decision_;
+  robot::MinJerkMove move_;
+  double t_in_move_s_ = 0.0;
+  double t_s_ = 0.0;
+  std::int64_t period_ = 0;
+  std::int64_t trial_ = 0;
+  envs::Observation obs_;
+  bool obs_valid_ = false;
+  bool pending_fault_ = false;
+  bool gave_up_ = false;
+  bool ever_open_ = false;
+  std::string fault_;
+  // realtime: absolute deadlines and the timing of every period
+  PeriodClock clock_;
+  TimingLog timing_;
+  double obs_stamp_s_ = 0.0;  // source time of the measurement behind obs_, learner's clock
+  int overruns_in_a_row_ = 0;
+};
+
+}  // namespace vrl::net

@@ -1,0 +1,86 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "vrl/net/nodes.h"
+
+namespace vrl::net {
+namespace {
+
+using ::testing::HasSubstr;
+
+pb::SetPoint sp(std::int64_t period, double x, double v) {
+  pb::SetPoint s;
+  s.set_period(period);
+  s.set_t_s(0.02 * static_cast<double>(period - 1));
+  s.set_x_m(x);
+  s.set_xdot_m_s(v);
+  return s;
+}
+
+class GuardTest : public ::testing::Test {
+ protected:
+  experiment::NetParams net;
+  void SetUp() override { net.x_min_m = -0.2; net.x_max_m = 0.2; net.v_max_m_s = 1.0; net.a_max_m_s2 = 20.0; }
+};
+
+TEST_F(GuardTest, AcceptsASmoothSequence) {
+  SetPointGuard g(net, 0.02);
+  g.reset(0.0);
+  for (int k = 1; k <= 10; ++k) {
+    const auto s = sp(k, 0.001 * k, 0.05);
+    ASSERT_EQ(g.check(s, true, 0.0), "") << k;
+    g.accept(s);
+  }
+}
+
+TEST_F(GuardTest, StopsOutsideTheWorkspaceAndLimits) {
+  SetPointGuard g(net, 0.02);
+  g.reset(0.0);
+  EXPECT_THAT(g.check(sp(1, 0.25, 0.0), true, 0.0), HasSubstr("outside the workspace [-0.2, 0.2] m"));
+  EXPECT_TRUE(g.must_stop());
+  EXPECT_THAT(g.check(sp(1, 0.0, 1.5), true, 0.0), HasSubstr("velocity 1.500 m/s exceeds the limit 1 m/s"));
+  EXPECT_THAT(g.check(sp(1, 0.0, 0.5), true, 0.0), HasSubstr("acceleration 25.00 m/s^2 exceeds the limit 20 m/s^2"));
+  auto stale = sp(1, 0.0, 0.0);
+  stale.set_data_age_s(0.5);
+  EXPECT_THAT(g.check(stale, true, 0.0), HasSubstr("computed from stale data"));
+}
+
+TEST_F(GuardTest, RejectsDuplicatedOutOfOrderAndSkippedPeriods) {
+  SetPointGuard g(net, 0.02);
+  g.reset(0.0);
+  g.accept(sp(1, 0.0, 0.0));
+  g.accept(sp(2, 0.0, 0.0));
+  EXPECT_THAT(g.check(sp(2, 0.0, 0.0), true, 0.0), HasSubstr("duplicated set point for period 2"));
+  EXPECT_FALSE(g.must_stop());
+  EXPECT_THAT(g.check(sp(1, 0.0, 0.0), true, 0.0), HasSubstr("out-of-order set point for period 1"));
+  EXPECT_FALSE(g.must_stop());
+  EXPECT_THAT(g.check(sp(4, 0.0, 0.0), true, 0.0), HasSubstr("skips period 3"));
+  EXPECT_TRUE(g.must_stop());
+  // realtime: a gap is allowed, but a command that waited in a queue is stale
+  EXPECT_EQ(g.check(sp(4, 0.0, 0.0), false, 0.001), "");
+  EXPECT_THAT(g.check(sp(4, 0.0, 0.0), false, 0.001 + net.watchdog_s + 0.01), HasSubstr("stale set point"));
+}
+
+TEST(NetConfig, BadValuesAreNamed) {
+  experiment::NetParams n;
+  n.clock = "fast";
+  EXPECT_THROW(
+      {
+        try {
+          validate(n);
+        } catch (const core::InputError& e) {
+          EXPECT_THAT(e.what(), HasSubstr("net.clock must be \"lockstep\" or \"realtime\" (got \"fast\")"));
+          throw;
+        }
+      },
+      core::InputError);
+  n = {};
+  n.watchdog_s = 0.0;
+  EXPECT_THROW(validate(n), core::InputError);
+  n = {};
+  n.x_min_m = 1.0;
+  EXPECT_THROW(validate(n), core::InputError);
+}
+
+}  // namespace
+}  // namespace vrl::net

@@ -1,0 +1,174 @@
+// The nodes in one process over loopback: the networked virtual stage against the embedded
+// one, and the faults of docs/protocol.md.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include "vrl/envs/arm_envs.h"
+#include "vrl/experiment/learn.h"
+#include "vrl/net/node_thread.h"
+#include "vrl/net/remote_env.h"
+
+namespace vrl::net {
+namespace {
+
+const experiment::Config kDefaults{};
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path temp_dir(const std::string& name) {
+  const auto p = fs::temp_directory_path() / ("vrl_net_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+// the state a node thread reports, after it has answered (it reports after replying)
+std::string settled_state(const NodeThread& n, const std::string& want) {
+  for (int i = 0; i < 200 && n.state() != want; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return n.state();
+}
+
+struct Nodes {
+  experiment::NetParams net;
+  std::unique_ptr<NodeThread> robot, device, virt;
+  explicit Nodes(const experiment::NetParams& n) : net(n) {
+    robot = std::make_unique<NodeThread>(pb::ROBOT, net);
+    device = std::make_unique<NodeThread>(pb::DEVICE, net);
+    virt = std::make_unique<NodeThread>(pb::VIRTUAL, net);
+  }
+  RemoteOptions options() const {
+    RemoteOptions o;
+    o.endpoints = {robot->endpoint(), device->endpoint(), virt->endpoint()};
+    return o;
+  }
+};
+
+experiment::Config virtual_config(int trials, std::vector<std::string> extra = {}) {
+  std::vector<std::string> o = {"run.env=\"virtual\"", "run.seed=4", "run.max_trials=" + std::to_string(trials)};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return experiment::load_config("", o);
+}
+
+TEST(RemoteEnv, ReproducesTheEmbeddedRunBitForBit) {
+  const auto c = virtual_config(6);
+  const auto a = temp_dir("embedded"), b = temp_dir("remote");
+  {
+    envs::VirtualEnv env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed));
+    experiment::RunOptions o;
+    o.out_dir = a.string();
+    experiment::run_learning(c, env, o);
+  }
+  Nodes nodes(c.net);
+  {
+    RemoteEnv env(c, nodes.options());
+    experiment::RunOptions o;
+    o.out_dir = b.string();
+    const auto s = experiment::run_learning(c, env, o);
+    EXPECT_EQ(s.trials, 6);
+    EXPECT_EQ(s.faults, 0);
+  }
+  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv", "config.toml"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+  EXPECT_FALSE(slurp(b / "trials.csv").empty());
+  // the learner's Stop at the end leaves the arm stopped
+  EXPECT_EQ(settled_state(*nodes.robot, "estopped"), "estopped");
+}
+
+TEST(RemoteEnv, ALostNodeStopsTheOthersAndEndsTheRun) {
+  auto c = virtual_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=0.3"});
+  Nodes nodes(c.net);
+  RemoteEnv env(c, nodes.options());
+  core::Rng rng(1);
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kRunning);
+  EXPECT_EQ(settled_state(*nodes.robot, "active"), "active");
+  nodes.device->quit();
+  const auto r = env.step(0.0, rng);
+  EXPECT_EQ(r.status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("the device node at tcp://127.0.0.1:"));
+  EXPECT_THAT(env.fault(), HasSubstr("went silent"));
+  EXPECT_EQ(settled_state(*nodes.robot, "estopped"), "estopped");
+  // it does not come back: the next trial is void and the run cannot go on
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_TRUE(env.gave_up());
+  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 0.3 s"));
+}
+
+TEST(RemoteEnv, ResumesWhenTheNodeReturns) {
+  auto c = virtual_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=5"});
+  Nodes nodes(c.net);
+  RemoteEnv env(c, nodes.options());
+  core::Rng rng(1);
+  env.reset(rng);
+  const int port = nodes.virt->port();
+  nodes.virt->quit();
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  nodes.virt = std::make_unique<NodeThread>(pb::VIRTUAL, c.net, ServerSecurity{}, port);
+  env.reset(rng);
+  EXPECT_FALSE(env.gave_up());
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kRunning);
+  EXPECT_EQ(settled_state(*nodes.robot, "active"), "active");
+}
+
+TEST(RemoteEnv, RobotRefusesASetPointOutsideItsWorkspace) {
+  // the robot's own limits, not the learner's, decide
+  auto c = virtual_config(1);
+  experiment::NetParams robot_net = c.net;
+  robot_net.x_max_m = 0.001;
+  NodeThread robot(pb::ROBOT, robot_net), device(pb::DEVICE, c.net), virt(pb::VIRTUAL, c.net);
+  RemoteOptions o;
+  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint()};
+  RemoteEnv env(c, o);
+  core::Rng rng(1);
+  env.reset(rng);
+  const auto r = env.step(0.02, rng);
+  EXPECT_EQ(r.status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("outside the workspace"));
+  EXPECT_EQ(settled_state(robot, "stopped"), "stopped");
+  // the next trial re-arms it
+  env.reset(rng);
+  EXPECT_EQ(settled_state(robot, "active"), "active");
+}
+
+TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
+  EventLog log("robot");
+  log.set_echo(false);
+  experiment::NetParams n;
+  n.watchdog_s = 0.05;
+  RobotNode robot(n, log);
+  pb::Hello h;
+  h.set_config_toml(experiment::to_toml(kDefaults));
+  h.set_clock(pb::LOCKSTEP);
+  ASSERT_EQ(robot.open(h), "");
+  pb::Envelope req, reply;
+  req.mutable_trial_start()->set_theta0_rad(0.0);
+  robot.handle(req, 10.0, reply);
+  EXPECT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
+  robot.tick(10.04);
+  EXPECT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
+  robot.tick(10.1);
+  EXPECT_EQ(robot.arm_state(), pb::ARM_STOPPED);
+  EXPECT_EQ(log.count(), 1u);
+  // no motion while stopped, and the reply says why
+  pb::Envelope sp;
+  sp.mutable_set_point()->set_period(1);
+  robot.handle(sp, 10.2, reply);
+  EXPECT_THAT(reply.robot_state().event(), HasSubstr("refused: the arm is stopped (watchdog: no set point"));
+  EXPECT_EQ(reply.robot_state().truth_t_s_size(), 0);
+}
+
+}  // namespace
+}  // namespace vrl::net

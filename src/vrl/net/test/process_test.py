@@ -1,0 +1,199 @@
+#!/usr/bin/env python3
+"""Networked runs across real processes over loopback (ctest runs each case):
+
+  equal VRL   vrl up reproduces vrl learn with the same seed and trials
+  kill VRL    kill -9 of a node mid-run: safe stop, clear message, files kept
+  stall VRL   SIGSTOP of a node mid-run: safe stop, then the run resumes after SIGCONT
+  curve VRL   a client without an allowed CURVE key gets nothing
+  bridge VRL  the Python device bridge of examples/ plays the device of a run
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+SRC = os.environ.get("VRL_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "..", ".."))
+
+
+def fail(msg):
+    print("FAIL:", msg)
+    sys.exit(1)
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def children(pid):
+    out = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(pid)], capture_output=True, text=True).stdout
+    return [(int(l.split(None, 1)[0]), l.split(None, 1)[1]) for l in out.strip().splitlines() if l.strip()]
+
+
+def node_pid(up_pid, role, timeout=10.0):
+    end = time.time() + timeout
+    while time.time() < end:
+        for pid, args in children(up_pid):
+            if f" node {role} " in args + " ":
+                return pid
+        time.sleep(0.05)
+    fail(f"no {role} node under vrl up")
+
+
+def wait_trials(out, n, timeout=30.0):
+    end = time.time() + timeout
+    path = os.path.join(out, "trials.csv")
+    while time.time() < end:
+        if os.path.exists(path) and len(read(path).splitlines()) > n:
+            return
+        time.sleep(0.05)
+    fail(f"fewer than {n} trials in {path} after {timeout} s")
+
+
+def up(vrl, out, *extra):
+    return subprocess.Popen([vrl, "up", "--env", "virtual", "--seed", "5", "--out", out, "--quiet", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def case_equal(vrl, tmp):
+    a, b = os.path.join(tmp, "learn"), os.path.join(tmp, "up")
+    subprocess.run([vrl, "learn", "--env", "virtual", "--seed", "5", "--max-trials", "30", "--out", a, "--quiet"],
+                   check=True, capture_output=True)
+    p = subprocess.run([vrl, "up", "--env", "virtual", "--seed", "5", "--max-trials", "30", "--out", b, "--quiet"],
+                       capture_output=True, text=True)
+    if p.returncode != 0:
+        fail(f"vrl up exited {p.returncode}: {p.stderr}")
+    for f in ("trials.csv", "model.vrlm", "trace.csv", "config.toml"):
+        if read(os.path.join(a, f)) != read(os.path.join(b, f)):
+            fail(f"{f} differs between vrl learn and vrl up")
+    sa, sb = (json.loads(read(os.path.join(d, "summary.json"))) for d in (a, b))
+    for k in ("trials", "steps", "best_hold_s", "units_critic", "faults", "reached"):
+        if sa[k] != sb[k]:
+            fail(f"summary.json {k}: {sa[k]} vs {sb[k]}")
+    print(f"trials.csv, model.vrlm, trace.csv, config.toml byte-identical over {sa['trials']} trials")
+
+
+def case_kill(vrl, tmp):
+    out = os.path.join(tmp, "kill")
+    p = up(vrl, out, "--max-trials", "100000", "--restarts", "0", "--set", "net.reply_timeout_s=0.3",
+           "--set", "net.resume_timeout_s=1")
+    wait_trials(out, 20)
+    victim = node_pid(p.pid, "device")
+    os.kill(victim, signal.SIGKILL)
+    t0 = time.time()
+    _, err = p.communicate(timeout=30)
+    if p.returncode == 0:
+        fail("vrl up exited 0 after a node was killed")
+    for want in ("the device node at tcp://127.0.0.1:", "did not answer within 1 s", "killed by signal 9",
+                 "the files in"):
+        if want not in err:
+            fail(f"stderr lacks '{want}':\n{err}")
+    if "went silent" not in read(os.path.join(out, "events.log")).decode():
+        fail("events.log does not record the silence")
+    robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
+    if "stop requested: the device node" not in robot_log or "arm estopped" not in robot_log:
+        fail(f"the robot did not make the safe stop:\n{robot_log}")
+    summary = json.loads(read(os.path.join(out, "summary.json")))
+    if not summary["aborted"] or summary["trials"] < 20:
+        fail(f"summary.json does not record the end: {summary}")
+    print(f"killed the device; vrl up ended {time.time() - t0:.1f} s later:\n{err.strip()}")
+
+
+def case_stall(vrl, tmp):
+    out = os.path.join(tmp, "stall")
+    p = up(vrl, out, "--max-trials", "60", "--set", "net.reply_timeout_s=0.3", "--set", "net.resume_timeout_s=20")
+    wait_trials(out, 10)
+    victim = node_pid(p.pid, "virtual")
+    os.kill(victim, signal.SIGSTOP)
+    time.sleep(1.5)
+    os.kill(victim, signal.SIGCONT)
+    _, err = p.communicate(timeout=60)
+    if p.returncode != 0:
+        fail(f"vrl up exited {p.returncode} after a stall:\n{err}")
+    events = read(os.path.join(out, "events.log")).decode()
+    for want in ("the virtual node", "went silent", "every node is back; resuming"):
+        if want not in events:
+            fail(f"events.log lacks '{want}':\n{events}")
+    robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
+    if "arm estopped" not in robot_log:
+        fail(f"the robot did not stop during the stall:\n{robot_log}")
+    trials = read(os.path.join(out, "trials.csv")).decode()
+    if ",fault" not in trials or len(trials.splitlines()) != 61:
+        fail(f"expected 60 trials with a void one:\n{trials[-400:]}")
+    print("stalled the virtual node 1.5 s: the robot stopped, the run resumed and finished 60 trials")
+
+
+def case_curve(vrl, tmp):
+    import zmq  # python3-zmq
+    keys = os.path.join(tmp, "keys")
+    for name in ("robot", "learner", "stranger"):
+        subprocess.run([vrl, "keygen", name, "--dir", keys], check=True, capture_output=True)
+    log = os.path.join(tmp, "robot.log")
+    node = subprocess.Popen([vrl, "node", "robot", "--port", "0", "--key", f"{keys}/robot.key", "--allow",
+                             f"{keys}/learner.pub"], stdout=subprocess.PIPE, stderr=open(log, "w"), text=True)
+    try:
+        ep = node.stdout.readline().split()[-1]
+
+        def key(path, tag):
+            return next(l.split()[1] for l in open(path) if l.startswith(tag)).encode()
+
+        def ask(client):
+            ctx = zmq.Context.instance()
+            s = ctx.socket(zmq.DEALER)
+            s.setsockopt(zmq.LINGER, 0)
+            if client:
+                s.curve_serverkey = key(f"{keys}/robot.pub", "public")
+                s.curve_publickey = key(f"{keys}/{client}.key", "public")
+                s.curve_secretkey = key(f"{keys}/{client}.key", "secret")
+            s.connect(ep)
+            # a Stop, the one request that needs no session: it would move the arm's state
+            s.send_multipart([b"", bytes.fromhex("0801") + b"\x72\x06\x0a\x04test"])
+            got = s.poll(1000)
+            s.close()
+            return got != 0
+
+        if not ask("learner"):
+            fail("the allowed client got no answer")
+        if ask("stranger") or ask(None):
+            fail("a client without an allowed key got an answer")
+        node.send_signal(signal.SIGINT)
+        node.wait(timeout=10)
+    finally:
+        if node.poll() is None:
+            node.kill()
+    text = open(log).read()
+    if "refused client key" not in text:
+        fail(f"the robot did not log the refused key:\n{text}")
+    print("an allowed key gets answers; a stranger's key and a plain client get nothing")
+
+
+def case_bridge(vrl, tmp):
+    bridge = subprocess.Popen(["/usr/bin/python3", os.path.join(SRC, "examples", "device_bridge.py"), "--port", "0"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        ep = bridge.stdout.readline().split()[-1]
+        out = os.path.join(tmp, "bridge")
+        p = subprocess.run([vrl, "up", "--env", "virtual", "--seed", "2", "--max-trials", "10", "--out", out,
+                            "--external", f"device={ep}", "--quiet"], capture_output=True, text=True, timeout=120)
+        if p.returncode != 0:
+            fail(f"vrl up with the Python device exited {p.returncode}:\n{p.stderr}")
+        s = json.loads(read(os.path.join(out, "summary.json")))
+        if s["trials"] != 10 or s["faults"] != 0:
+            fail(f"unexpected summary: {s}")
+    finally:
+        bridge.terminate()
+        bridge.wait(timeout=10)
+    print("the Python device bridge played the device for 10 trials")
+
+
+if __name__ == "__main__":
+    case, vrl = sys.argv[1], sys.argv[2]
+    tmp = tempfile.mkdtemp(prefix=f"vrl-net-{case}-")
+    try:
+        globals()[f"case_{case}"](vrl, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

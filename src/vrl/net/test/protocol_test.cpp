@@ -1,0 +1,152 @@
+#include "vrl/net/protocol.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "vrl/core/rng.h"
+
+namespace vrl::net {
+namespace {
+
+std::string wire(const pb::Envelope& e) { return e.SerializeAsString(); }
+
+pb::Envelope set_point_message() {
+  pb::Envelope e;
+  e.set_protocol(kProtocolVersion);
+  e.set_seq(7);
+  e.set_stamp_s(12.5);
+  auto* sp = e.mutable_set_point();
+  sp->set_period(3);
+  sp->set_t_s(0.04);
+  sp->set_x_m(0.01);
+  sp->set_xdot_m_s(0.2);
+  return e;
+}
+
+TEST(Protocol, DecodesWhatItEncodes) {
+  const auto e = set_point_message();
+  std::vector<unsigned char> buf(1024);
+  const auto n = encode(e, buf.data(), buf.size());
+  ASSERT_GT(n, 0u);
+  Decoder d;
+  const pb::Envelope* out = nullptr;
+  ASSERT_EQ(d.decode(buf.data(), n, out), DecodeStatus::kOk);
+  EXPECT_EQ(out->set_point().period(), 3);
+  EXPECT_EQ(out->set_point().x_m(), 0.01);
+  EXPECT_EQ(d.rejects().total(), 0u);
+}
+
+TEST(Protocol, EncodeRefusesATooSmallBuffer) {
+  std::vector<unsigned char> buf(4);
+  EXPECT_EQ(encode(set_point_message(), buf.data(), buf.size()), 0u);
+}
+
+TEST(Protocol, RejectsAndCountsBadFrames) {
+  Decoder d(256);
+  const pb::Envelope* out = nullptr;
+  const std::string ok = wire(set_point_message());
+  // truncated in the middle of a field
+  EXPECT_EQ(d.decode(ok.data(), ok.size() - 3, out), DecodeStatus::kMalformed);
+  EXPECT_EQ(out, nullptr);
+  // oversized
+  const std::string big(257, '\0');
+  EXPECT_EQ(d.decode(big.data(), big.size(), out), DecodeStatus::kOversized);
+  // another version
+  auto v2 = set_point_message();
+  v2.set_protocol(2);
+  const std::string w2 = wire(v2);
+  EXPECT_EQ(d.decode(w2.data(), w2.size(), out), DecodeStatus::kVersion);
+  EXPECT_EQ(d.last_protocol(), 2u);
+  // no body
+  pb::Envelope empty;
+  empty.set_protocol(kProtocolVersion);
+  const std::string we = wire(empty);
+  EXPECT_EQ(d.decode(we.data(), we.size(), out), DecodeStatus::kNoBody);
+  // a NaN set point
+  auto nan = set_point_message();
+  nan.mutable_set_point()->set_x_m(std::numeric_limits<double>::quiet_NaN());
+  const std::string wn = wire(nan);
+  EXPECT_EQ(d.decode(wn.data(), wn.size(), out), DecodeStatus::kBadValue);
+  // truth arrays of different lengths
+  pb::Envelope rs;
+  rs.set_protocol(kProtocolVersion);
+  rs.mutable_robot_state()->add_truth_t_s(0.001);
+  const std::string wr = wire(rs);
+  EXPECT_EQ(d.decode(wr.data(), wr.size(), out), DecodeStatus::kBadValue);
+  EXPECT_EQ(d.rejects().malformed, 1u);
+  EXPECT_EQ(d.rejects().oversized, 1u);
+  EXPECT_EQ(d.rejects().version, 1u);
+  EXPECT_EQ(d.rejects().no_body, 1u);
+  EXPECT_EQ(d.rejects().bad_value, 2u);
+  EXPECT_EQ(d.rejects().total(), 6u);
+}
+
+TEST(Protocol, InvalidReadingsMayCarryNaN) {
+  pb::Envelope e;
+  e.set_protocol(kProtocolVersion);
+  auto* r = e.mutable_device_reading();
+  r->set_valid(false);
+  r->set_x_m(std::nan(""));
+  const std::string w = wire(e);
+  Decoder d;
+  const pb::Envelope* out = nullptr;
+  EXPECT_EQ(d.decode(w.data(), w.size(), out), DecodeStatus::kOk);
+  r->set_valid(true);
+  const std::string w2 = wire(e);
+  EXPECT_EQ(d.decode(w2.data(), w2.size(), out), DecodeStatus::kBadValue);
+}
+
+TEST(Protocol, RandomBytesNeverCrash) {
+  core::Rng rng(5);
+  Decoder d;
+  std::vector<unsigned char> buf(512);
+  const std::string seed = wire(set_point_message());
+  for (int i = 0; i < 20000; ++i) {
+    const std::size_t n = rng.next_u64() % buf.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      // half the cases mutate a valid message, half are noise
+      buf[k] = (i % 2 == 0 && k < seed.size()) ? static_cast<unsigned char>(seed[k]) : static_cast<unsigned char>(rng.next_u64());
+    }
+    if (i % 2 == 0 && n > 0) buf[rng.next_u64() % n] ^= static_cast<unsigned char>(1u << (rng.next_u64() % 8));
+    const pb::Envelope* out = nullptr;
+    const auto s = d.decode(buf.data(), n, out);
+    EXPECT_EQ(s == DecodeStatus::kOk, out != nullptr);
+  }
+}
+
+TEST(Protocol, FuzzCorpusDecodesWithoutCrashing) {
+  // the libFuzzer corpus, run through the decoder with the normal compiler
+  const std::filesystem::path dir = VRL_SOURCE_DIR "/fuzz/corpus";
+  ASSERT_TRUE(std::filesystem::exists(dir));
+  Decoder d;
+  int files = 0, ok = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir)) {
+    std::ifstream in(f.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const pb::Envelope* out = nullptr;
+    if (d.decode(bytes.data(), bytes.size(), out) == DecodeStatus::kOk) ++ok;
+    ++files;
+  }
+  EXPECT_GE(files, 5);
+  EXPECT_GE(ok, 1);
+}
+
+TEST(Protocol, VersionsAreNegotiated) {
+  EXPECT_EQ(negotiate(1, 1), 1u);
+  EXPECT_EQ(negotiate(1, 5), kProtocolVersion);
+  EXPECT_EQ(negotiate(2, 3), 0u);
+  EXPECT_EQ(version_mismatch(2, 3), "protocol version mismatch: the peer speaks versions 2..3, this node speaks 1..1");
+  EXPECT_EQ(role_from_name("device"), pb::DEVICE);
+  EXPECT_EQ(role_name(pb::VIRTUAL), "virtual");
+  EXPECT_EQ(role_from_name("moon"), pb::ROLE_UNSPECIFIED);
+}
+
+}  // namespace
+}  // namespace vrl::net

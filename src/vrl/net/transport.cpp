@@ -1,0 +1,313 @@
+#include "vrl/net/transport.h"
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "vrl/core/check.h"
+
+namespace vrl::net {
+namespace {
+
+// libzmq's hard cap, above the decoder's limit so that oversized frames reach the decoder and
+// are counted; anything beyond this closes the connection inside libzmq
+std::int64_t hard_cap(std::size_t max_bytes) { return static_cast<std::int64_t>(4 * max_bytes + 1024); }
+
+std::chrono::milliseconds to_ms(double s) {
+  return std::chrono::milliseconds(s <= 0.0 ? 0 : static_cast<long>(s * 1000.0 + 0.999));
+}
+
+bool is_z85_key(const std::string& s) {
+  if (s.size() != 40) return false;
+  std::uint8_t bin[32];
+  return zmq_z85_decode(bin, s.c_str()) != nullptr;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return s.substr(b, e - b + 1);
+}
+
+}  // namespace
+
+double monotonic_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+KeyPair generate_keypair() {
+  if (!zmq_has("curve")) throw core::InputError("this libzmq was built without CURVE support");
+  char pub[41], sec[41];
+  VRL_CHECK(zmq_curve_keypair(pub, sec) == 0);
+  return {pub, sec};
+}
+
+void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw core::InputError("key folder '" + dir + "': cannot create it: " + ec.message());
+  const auto base = std::filesystem::path(dir) / name;
+  const std::string key = base.string() + ".key";
+  const std::string pub = base.string() + ".pub";
+  {
+    std::ofstream f(key, std::ios::trunc);
+    if (!f) throw core::InputError("cannot write key file '" + key + "'");
+    f << "# vrl CURVE key pair '" << name << "': keep this file secret\npublic " << k.public_key
+      << "\nsecret " << k.secret_key << "\n";
+  }
+  ::chmod(key.c_str(), 0600);
+  std::ofstream f(pub, std::ios::trunc);
+  if (!f) throw core::InputError("cannot write key file '" + pub + "'");
+  f << "# vrl CURVE public key '" << name << "'\npublic " << k.public_key << "\n";
+}
+
+KeyPair read_key_file(const std::string& path, bool need_secret) {
+  std::ifstream f(path);
+  if (!f) throw core::InputError("key file '" + path + "': cannot open it");
+  KeyPair k;
+  std::string line;
+  while (std::getline(f, line)) {
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string tag, value;
+    in >> tag >> value;
+    if (tag == "public") k.public_key = value;
+    else if (tag == "secret") k.secret_key = value;
+    else throw core::InputError("key file '" + path + "': unexpected line '" + line + "'");
+  }
+  if (!is_z85_key(k.public_key)) throw core::InputError("key file '" + path + "': no valid public key");
+  if (need_secret && !is_z85_key(k.secret_key)) {
+    throw core::InputError("key file '" + path + "': no valid secret key (pass the .key file, not the .pub)");
+  }
+  return k;
+}
+
+std::vector<std::string> read_allowed_keys(const std::string& paths) {
+  std::vector<std::string> keys;
+  std::stringstream list(paths);
+  std::string path;
+  while (std::getline(list, path, ',')) {
+    std::ifstream f(path);
+    if (!f) throw core::InputError("allowed-keys file '" + path + "': cannot open it");
+    std::string line;
+    while (std::getline(f, line)) {
+      line = trim(line);
+      if (line.empty() || line[0] == '#') continue;
+      if (line.rfind("secret", 0) == 0) continue;
+      if (line.rfind("public", 0) == 0) line = trim(line.substr(6));
+      if (!is_z85_key(line)) {
+        throw core::InputError("allowed-keys file '" + path + "': '" + line + "' is not a Z85 public key");
+      }
+      keys.push_back(line);
+    }
+  }
+  if (keys.empty()) throw core::InputError("allowed-keys file(s) '" + paths + "': no key in them");
+  return keys;
+}
+
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+// ---------------------------------------------------------------------------------------
+
+Authenticator::Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85)
+    : sock_(ctx, zmq::socket_type::rep), allowed_(std::move(allowed_z85)) {
+  sock_.set(zmq::sockopt::linger, 0);
+  sock_.bind("inproc://zeromq.zap.01");
+  thread_ = std::thread([this] { run(); });
+}
+
+Authenticator::~Authenticator() {
+  quit_.store(true);
+  thread_.join();
+}
+
+void Authenticator::run() {
+  while (!quit_.load()) {
+    zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) == 0) continue;
+    // a ZAP request: version, id, domain, address, identity, mechanism, credentials
+    std::vector<zmq::message_t> parts;
+    do {
+      parts.emplace_back();
+      if (!sock_.recv(parts.back(), zmq::recv_flags::none)) break;
+    } while (parts.back().more());
+    bool ok = false;
+    std::string client = "?";
+    if (parts.size() >= 7 && parts[5].to_string() == "CURVE" && parts[6].size() == 32) {
+      char z85[41];
+      zmq_z85_encode(z85, static_cast<const std::uint8_t*>(parts[6].data()), 32);
+      client = z85;
+      for (const auto& k : allowed_) ok = ok || k == client;
+    }
+    if (!ok) {
+      refused_.fetch_add(1);
+      std::fprintf(stderr, "vrl: security: refused client key %s from %s: not in the allowed list\n",
+                   client.c_str(), parts.size() > 3 ? parts[3].to_string().c_str() : "?");
+    }
+    const std::string id = parts.size() > 1 ? parts[1].to_string() : "";
+    sock_.send(zmq::buffer(std::string("1.0")), zmq::send_flags::sndmore);
+    sock_.send(zmq::buffer(id), zmq::send_flags::sndmore);
+    sock_.send(zmq::buffer(std::string(ok ? "200" : "400")), zmq::send_flags::sndmore);
+    sock_.send(zmq::buffer(std::string(ok ? "OK" : "key not allowed")), zmq::send_flags::sndmore);
+    sock_.send(zmq::buffer(client), zmq::send_flags::sndmore);
+    sock_.send(zmq::buffer(std::string()), zmq::send_flags::none);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+
+Server::Server(zmq::context_t& ctx, const std::string& host, int port, const ServerSecurity& sec,
+               std::size_t max_bytes)
+    : out_(max_bytes) {
+  const bool curve = !sec.key_file.empty();
+  if (!curve && !is_loopback(host)) {
+    throw core::InputError("binding to '" + host +
+                           "' requires CURVE: pass --key and --allow (make keys with `vrl keygen`), "
+                           "or bind to 127.0.0.1");
+  }
+  if (curve && sec.allow_file.empty()) {
+    throw core::InputError("--key needs --allow: the list of client public keys to let in");
+  }
+  KeyPair own;
+  if (curve) {
+    own = read_key_file(sec.key_file, true);
+    auth_ = std::make_unique<Authenticator>(ctx, read_allowed_keys(sec.allow_file));
+  }
+  sock_ = zmq::socket_t(ctx, zmq::socket_type::router);
+  sock_.set(zmq::sockopt::linger, 0);
+  sock_.set(zmq::sockopt::maxmsgsize, hard_cap(max_bytes));
+  sock_.set(zmq::sockopt::router_mandatory, false);
+  if (curve) {
+    sock_.set(zmq::sockopt::zap_domain, "vrl");
+    sock_.set(zmq::sockopt::curve_server, true);
+    sock_.set(zmq::sockopt::curve_secretkey, own.secret_key);
+  }
+  const std::string ep = "tcp://" + (host == "localhost" ? std::string("127.0.0.1") : host) + ":" +
+                         (port == 0 ? std::string("*") : std::to_string(port));
+  try {
+    sock_.bind(ep);
+  } catch (const zmq::error_t& e) {
+    throw core::InputError("cannot listen on " + ep + ": " + e.what());
+  }
+  endpoint_ = sock_.get(zmq::sockopt::last_endpoint);
+}
+
+Server::~Server() = default;
+
+bool Server::receive(double timeout_s) {
+  zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
+  if (zmq::poll(&item, 1, to_ms(timeout_s)) == 0) return false;
+  // [identity][empty][payload] from DEALER/REQ clients; [identity][payload] also accepted
+  zmq::message_t* slots[3] = {&id_, &mid_, &payload_};
+  int parts = 0;
+  bool more = true;
+  while (more) {
+    zmq::message_t& target = parts < 3 ? *slots[parts] : drop_;
+    if (!sock_.recv(target, zmq::recv_flags::none)) return false;
+    more = target.more();
+    ++parts;
+  }
+  if (parts == 2) {
+    payload_.swap(mid_);
+    delimiter_ = false;
+  } else if (parts == 3 && mid_.size() == 0) {
+    delimiter_ = true;
+  } else {
+    ++bad_frames_;
+    return false;
+  }
+  return true;
+}
+
+void Server::reply(const pb::Envelope& e) {
+  const std::size_t n = encode(e, out_.data(), out_.size());
+  VRL_CHECK(n > 0 || e.ByteSizeLong() == 0);
+  zmq::message_t id;
+  id.copy(id_);
+  sock_.send(id, zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+  if (delimiter_) sock_.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+  sock_.send(zmq::const_buffer(out_.data(), n), zmq::send_flags::dontwait);
+}
+
+// ---------------------------------------------------------------------------------------
+
+Client::Client(zmq::context_t& ctx, std::string endpoint, const ClientSecurity& sec, std::size_t max_bytes)
+    : ctx_(ctx), endpoint_(std::move(endpoint)), max_bytes_(max_bytes), decoder_(max_bytes), out_(max_bytes) {
+  if (!sec.key_file.empty() || !sec.server_key_file.empty()) {
+    if (sec.key_file.empty() || sec.server_key_file.empty()) {
+      throw core::InputError("CURVE needs both --key (this client's key pair) and --server-key");
+    }
+    own_ = read_key_file(sec.key_file, true);
+    server_key_ = read_key_file(sec.server_key_file, false).public_key;
+  }
+  open();
+}
+
+void Client::open() {
+  sock_ = zmq::socket_t(ctx_, zmq::socket_type::dealer);
+  sock_.set(zmq::sockopt::linger, 0);
+  sock_.set(zmq::sockopt::maxmsgsize, hard_cap(max_bytes_));
+  sock_.set(zmq::sockopt::reconnect_ivl, 50);
+  sock_.set(zmq::sockopt::reconnect_ivl_max, 500);
+  if (!server_key_.empty()) {
+    sock_.set(zmq::sockopt::curve_serverkey, server_key_);
+    sock_.set(zmq::sockopt::curve_publickey, own_.public_key);
+    sock_.set(zmq::sockopt::curve_secretkey, own_.secret_key);
+  }
+  sock_.connect(endpoint_);
+}
+
+void Client::reconnect() {
+  sock_.close();
+  open();
+}
+
+const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
+  e.set_seq(++seq_);
+  e.set_protocol(kProtocolVersion);
+  e.set_stamp_s(monotonic_s());
+  const std::size_t n = encode(e, out_.data(), out_.size());
+  VRL_CHECK(n > 0);
+  // dontwait: with no connection the request is queued by libzmq and the poll times out
+  sock_.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+  sock_.send(zmq::const_buffer(out_.data(), n), zmq::send_flags::dontwait);
+  const double deadline = monotonic_s() + timeout_s;
+  zmq::message_t msg;
+  for (;;) {
+    const double left = deadline - monotonic_s();
+    zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
+    if (left <= 0.0 || zmq::poll(&item, 1, to_ms(left)) == 0) return nullptr;
+    bool got = false;
+    bool more = true;
+    while (more) {
+      if (!sock_.recv(msg, zmq::recv_flags::none)) break;
+      more = msg.more();
+      got = msg.size() > 0 || !more;
+      if (got && more) {
+        // extra frames: drain them, the reply is malformed
+        zmq::message_t drop;
+        while (more && sock_.recv(drop, zmq::recv_flags::none)) more = drop.more();
+        got = false;
+      }
+    }
+    if (!got) continue;
+    const pb::Envelope* r = nullptr;
+    if (decoder_.decode(msg.data(), msg.size(), r) != DecodeStatus::kOk) continue;
+    // a Refused for a malformed request carries reply_to = 0 and is for us too
+    if (r->reply_to() == seq_ || (r->reply_to() == 0 && r->has_refused())) return r;
+    ++stale_;
+  }
+}
+
+}  // namespace vrl::net

@@ -1,0 +1,158 @@
+#pragma once
+// ZeroMQ links between nodes: a server (ROUTER, binds) answers requests from clients (DEALER,
+// connect), optionally encrypted and authenticated with CURVE. docs/protocol.md describes the
+// framing: a client sends an empty delimiter frame and one Envelope frame, so that plain REQ
+// and REP sockets in other languages interoperate.
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <zmq.hpp>
+
+#include "vrl/net/protocol.h"
+
+namespace vrl::net {
+
+/// A CURVE key pair as Z85 text (40 characters each); secret_key is empty for a public key.
+struct KeyPair {
+  std::string public_key;
+  std::string secret_key;
+};
+
+/// A fresh key pair from libzmq (libsodium). Throws core::InputError if this libzmq lacks CURVE.
+KeyPair generate_keypair();
+
+/// Writes `dir/name.key` (public and secret, mode 0600) and `dir/name.pub` (public only).
+/// Throws core::InputError when the folder cannot be written.
+void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name);
+
+/// Reads a key file written by write_keypair (either file). Throws core::InputError naming the
+/// file and the problem; with `need_secret` a file without a secret key is an error.
+KeyPair read_key_file(const std::string& path, bool need_secret);
+
+/// Reads allowed client keys: every "public <key>" line or bare 40-character key line of the
+/// files (comma-separated paths). Throws core::InputError when none is found.
+std::vector<std::string> read_allowed_keys(const std::string& paths);
+
+/// True for 127.0.0.0/8, ::1 and "localhost".
+bool is_loopback(const std::string& host);
+
+/// Security of a server. With key_file empty the server is plain (loopback only).
+struct ServerSecurity {
+  std::string key_file;    ///< this server's key pair (`vrl keygen`)
+  std::string allow_file;  ///< allowed client public keys; required with key_file
+};
+
+/// Security of a client. With key_file empty the client is plain.
+struct ClientSecurity {
+  std::string key_file;         ///< this client's key pair
+  std::string server_key_file;  ///< the server's public key
+};
+
+/// Answers ZeroMQ's authentication requests (ZAP) for one context: a CURVE client is let in
+/// only when its public key is in the allowed list. Runs its own thread until destroyed.
+class Authenticator {
+ public:
+  Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85);
+  ~Authenticator();
+  Authenticator(const Authenticator&) = delete;
+  Authenticator& operator=(const Authenticator&) = delete;
+  /// Clients refused so far.
+  std::uint64_t refused() const { return refused_.load(); }
+
+ private:
+  void run();
+  zmq::socket_t sock_;
+  std::vector<std::string> allowed_;
+  std::atomic<bool> quit_{false};
+  std::atomic<std::uint64_t> refused_{0};
+  std::thread thread_;
+};
+
+/// The receiving end of a link. Binds `tcp://host:port` (port 0: an ephemeral port), refuses
+/// a non-loopback host without CURVE (throws core::InputError).
+class Server {
+ public:
+  Server(zmq::context_t& ctx, const std::string& host, int port, const ServerSecurity& sec,
+         std::size_t max_bytes);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// The endpoint actually bound, e.g. "tcp://127.0.0.1:41235".
+  const std::string& endpoint() const { return endpoint_; }
+  bool curve() const { return auth_ != nullptr; }
+  /// The decoder limit the server was built with.
+  std::size_t max_bytes() const { return out_.size(); }
+
+  /// Waits up to timeout_s for one request. Returns true with the frame in data()/size();
+  /// frames with a bad routing structure are dropped and counted as malformed.
+  bool receive(double timeout_s);
+  const void* data() const { return payload_.data(); }
+  std::size_t size() const { return payload_.size(); }
+
+  /// Answers the request last received.
+  void reply(const pb::Envelope& e);
+
+  /// Frames dropped for their routing structure.
+  std::uint64_t bad_frames() const { return bad_frames_; }
+  /// Clients refused by CURVE authentication.
+  std::uint64_t refused_clients() const { return auth_ ? auth_->refused() : 0; }
+
+ private:
+  std::unique_ptr<Authenticator> auth_;
+  zmq::socket_t sock_;
+  std::string endpoint_;
+  zmq::message_t id_;
+  zmq::message_t mid_;
+  zmq::message_t payload_;
+  zmq::message_t drop_;
+  bool delimiter_ = false;
+  std::vector<unsigned char> out_;
+  std::uint64_t bad_frames_ = 0;
+};
+
+/// The sending end of a link: one request at a time, each answered within a timeout.
+class Client {
+ public:
+  Client(zmq::context_t& ctx, std::string endpoint, const ClientSecurity& sec, std::size_t max_bytes);
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  /// Sends `e` with the next sequence number and waits up to timeout_s for the reply that
+  /// names it in reply_to. Replies to older requests are skipped; rejected frames are counted.
+  /// Returns null on timeout. The reply stays valid until the next request.
+  const pb::Envelope* request(pb::Envelope& e, double timeout_s);
+
+  /// Drops the connection and anything queued on it, and connects again.
+  void reconnect();
+
+  const std::string& endpoint() const { return endpoint_; }
+  const RejectCounts& rejects() const { return decoder_.rejects(); }
+  /// Skipped replies to older requests.
+  std::uint64_t stale_replies() const { return stale_; }
+
+ private:
+  void open();
+
+  zmq::context_t& ctx_;
+  std::string endpoint_;
+  KeyPair own_;
+  std::string server_key_;
+  std::size_t max_bytes_;
+  zmq::socket_t sock_;
+  Decoder decoder_;
+  std::vector<unsigned char> out_;
+  std::uint64_t seq_ = 0;
+  std::uint64_t stale_ = 0;
+};
+
+/// Monotonic clock in seconds (CLOCK_MONOTONIC), the clock of every stamp_s.
+double monotonic_s();
+
+}  // namespace vrl::net
