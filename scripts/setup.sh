@@ -5,8 +5,10 @@ pkgs=(build-essential cmake ninja-build pkg-config
   libeigen3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libmujoco-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
-  python3 python3-zmq python3-protobuf
+  python3 python3-zmq python3-protobuf chromium
   clang libclang-rt-14-dev)
+# node for the view's page and browser tests: Debian's, unless a node is already there
+command -v node >/dev/null 2>&1 || pkgs+=(nodejs npm)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -15,4 +17,10 @@ if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+# the view's front-end libraries and test driver, pinned by web/package-lock.json
+web="$(cd "$(dirname "$0")/../web" && pwd)"
+if [ ! -d "$web/node_modules/uplot" ] || [ ! -d "$web/node_modules/playwright-core" ] ||
+   [ "$web/package-lock.json" -nt "$web/node_modules" ]; then
+  (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 fi

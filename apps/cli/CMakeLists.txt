@@ -1,6 +1,6 @@
 add_executable(vrl main.cpp progress.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
-  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp)
-target_link_libraries(vrl PRIVATE vrl::experiment vrl::net CLI11::CLI11)
+  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp)
+target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 if(VRL_BUILD_TESTS)

@@ -11,6 +11,7 @@
 #include "progress.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
+#include "vrl/viewer/run_view.h"
 
 namespace vrl::cli {
 namespace {
@@ -24,6 +25,7 @@ struct LearnArgs {
   int max_trials = 0;
   std::string init;
   bool quiet = false;
+  viewer::ViewFlags view;
 };
 
 int run_learn(const LearnArgs& a) {
@@ -40,6 +42,8 @@ int run_learn(const LearnArgs& a) {
   opt.init_model = a.init;
   opt.observer = a.quiet ? nullptr : &progress;
   opt.stop = &g_stop;
+  // the live view and recording, built only when asked for
+  viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
   const auto s = experiment::run_learning(config, *env, opt);
   progress.finish();
   std::printf("%s after %d trials (first success: %s), %d units, %.1f s; results in %s\n",
@@ -63,6 +67,12 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--max-trials", args->max_trials, "trial cap");
   cmd->add_option("--init", args->init, "continue from this model file (a run folder's model.vrlm)");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
+  cmd->add_flag("--view", args->view.view, "serve a live view of the run (prints 'view: URL')");
+  cmd->add_option("--view-host", args->view.host, "address the view binds (default 127.0.0.1)");
+  cmd->add_option("--view-port", args->view.port, "port of the view (default 0: a free one)");
+  cmd->add_option("--view-speed", args->view.speed, "with --view, times real time (default 1; 0: unpaced)");
+  cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");
+  cmd->add_option("--record-every", args->view.record_every, "with --record, keep the motion of every k-th trial (default 10)");
   out.push_back({cmd, [args] { return run_learn(*args); }});
 }
 

@@ -23,5 +23,6 @@ void add_study_command(CLI::App& app, std::vector<Command>& out);
 void add_node_command(CLI::App& app, std::vector<Command>& out);
 void add_up_command(CLI::App& app, std::vector<Command>& out);
 void add_keygen_command(CLI::App& app, std::vector<Command>& out);
+void add_view_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

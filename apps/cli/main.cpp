@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   vrl::cli::add_node_command(app, commands);
   vrl::cli::add_up_command(app, commands);
   vrl::cli::add_keygen_command(app, commands);
+  vrl::cli::add_view_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);

@@ -1,0 +1,28 @@
+# the live view and replay: a web page served from web/, fed through the public experiment API
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(httplib REQUIRED IMPORTED_TARGET cpp-httplib)
+
+add_library(vrl_viewer live_view.cpp run_view.cpp recorder.cpp replay.cpp http_server.cpp)
+add_library(vrl::viewer ALIAS vrl_viewer)
+target_link_libraries(vrl_viewer PUBLIC vrl::experiment PRIVATE PkgConfig::httplib Threads::Threads)
+# where the page lives unless VRL_WEB_DIR says otherwise
+target_compile_definitions(vrl_viewer PRIVATE VRL_WEB_DIR_DEFAULT="${PROJECT_SOURCE_DIR}/web")
+
+vrl_test(viewer_test test/seqlock_test.cpp test/viewer_test.cpp LIBS vrl::viewer PkgConfig::httplib)
+
+# the page in a real browser, and many clients against a run; need node, web/node_modules
+# (scripts/setup.sh) and Debian's chromium
+if(VRL_BUILD_TESTS)
+  find_program(NODE node)
+  if(NODE)
+    set(web ${PROJECT_SOURCE_DIR}/web)
+    add_test(NAME viewer.browser COMMAND ${NODE} ${web}/test/live.test.mjs
+             --vrl $<TARGET_FILE:vrl> --out ${CMAKE_BINARY_DIR}/viewer-test
+             --screenshot ${CMAKE_BINARY_DIR}/viewer-screenshot.png)
+    add_test(NAME viewer.load COMMAND ${NODE} ${web}/test/load.test.mjs
+             --vrl $<TARGET_FILE:vrl> --out ${CMAKE_BINARY_DIR}/viewer-load)
+    set_tests_properties(viewer.browser viewer.load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  else()
+    message(WARNING "node not found: the viewer's browser tests are not registered (run scripts/setup.sh)")
+  endif()
+endif()

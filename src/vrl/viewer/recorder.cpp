@@ -1,0 +1,73 @@
+#include "vrl/viewer/recorder.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "vrl/core/check.h"
+#include "vrl/core/units.h"
+
+namespace vrl::viewer {
+namespace fs = std::filesystem;
+
+Recorder::Recorder(std::string out_dir, double control_dt_s, RecordOptions options)
+    : dir_(std::move(out_dir)), opt_(options) {
+  if (opt_.every < 1) throw core::InputError(fmt::format("record every {} trials: must be 1 or more", opt_.every));
+  buf_.reserve(static_cast<std::size_t>(std::max(0.0, opt_.seconds) / control_dt_s + 0.5));
+}
+
+bool Recorder::wanted(int trial) const {
+  return recorded_ < opt_.max_recorded && (trial == 1 || trial % opt_.every == 0);
+}
+
+// opened on the first event: the run has created its folder by then
+void Recorder::open() {
+  if (replay_.is_open()) return;
+  const fs::path dir(dir_);
+  replay_.open(dir / "replay.csv", std::ios::trunc);
+  stats_.open(dir / "replay_trials.csv", std::ios::trunc);
+  if (!replay_ || !stats_) throw core::InputError(fmt::format("cannot write the recording in '{}'", dir_));
+  replay_ << "trial,t_s,x_command_m,x_measured_m,theta_deg\n";
+  stats_ << "trial,decisions,mean_sigma,mean_abs_td_error,mean_value\n";
+}
+
+void Recorder::on_control_step(const envs::ControlSample& s) {
+  if (recording_ && buf_.size() < buf_.capacity()) buf_.push_back(s);
+}
+
+void Recorder::on_decision(int trial, const envs::Observation& /*obs*/, const learning::Decision& d) {
+  if (trial != trial_) {
+    open();
+    trial_ = trial;
+    recording_ = wanted(trial);
+    buf_.clear();
+    n_ = 0;
+    sum_sigma_ = sum_td_ = sum_value_ = 0.0;
+  }
+  ++n_;
+  sum_sigma_ += d.sigma;
+  sum_td_ += std::abs(d.td_error);
+  sum_value_ += d.value;
+}
+
+void Recorder::on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& /*s*/) {
+  open();
+  const double n = n_ > 0 ? static_cast<double>(n_) : 1.0;
+  stats_ << fmt::format("{},{},{:.6g},{:.6g},{:.6g}\n", r.trial, n_, sum_sigma_ / n, sum_td_ / n, sum_value_ / n);
+  if (recording_ && r.trial == trial_) {
+    std::string out;
+    for (const auto& s : buf_) {
+      out += fmt::format("{},{:.2f},{:.6f},{:.6f},{:.5f}\n", r.trial, s.t_s, s.x_command_m, s.x_measured_m,
+                         s.theta_rad * 180.0 / core::kPi);
+    }
+    replay_ << out;
+    ++recorded_;
+    replay_.flush();
+  }
+  recording_ = false;
+  stats_.flush();
+  if (!replay_ || !stats_) throw core::InputError(fmt::format("failed writing the recording in '{}'", dir_));
+}
+
+}  // namespace vrl::viewer

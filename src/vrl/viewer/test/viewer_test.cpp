@@ -1,0 +1,219 @@
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "vrl/core/check.h"
+#include "vrl/viewer/live_view.h"
+#include "vrl/viewer/observers.h"
+#include "vrl/viewer/recorder.h"
+#include "vrl/viewer/replay.h"
+
+// after the vrl headers: its <resolv.h> breaks Eigen
+#include <httplib.h>
+
+namespace vrl::viewer {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vrl_viewer_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+experiment::Config small(int trials) {
+  experiment::Config c;
+  c.run.max_trials = trials;
+  c.run.trace_seconds = 5.0;
+  return c;
+}
+
+template <class F>
+void expect_input_error(F&& f, const std::string& part) {
+  try {
+    f();
+    ADD_FAILURE() << "no InputError; expected one with '" << part << "'";
+  } catch (const core::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(part));
+  }
+}
+
+bool wait_for(const std::function<bool()>& cond, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!cond()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+TEST(LiveView, StreamsTheRunToAClient) {
+  LiveView view(ViewOptions{});
+  EXPECT_THAT(view.url(), HasSubstr("http://127.0.0.1:"));
+  auto& obs = view.observer_for("sim", 50);
+  auto& cobs = view.control_observer_for("sim");
+  EXPECT_EQ(&obs, &view.observer_for("sim"));
+
+  std::string body;
+  std::atomic<bool> got_all{false};
+  std::thread client([&] {
+    httplib::Client c("127.0.0.1", view.port());
+    c.set_read_timeout(10, 0);
+    c.Get("/api/stream", [&](const char* data, std::size_t n) {
+      body.append(data, n);
+      // the 50th trial's row and a frame with samples
+      if (body.find("[50,") != std::string::npos && body.find("\"samples\":[[") != std::string::npos) {
+        got_all.store(true);
+        return false;
+      }
+      return true;
+    });
+  });
+  ASSERT_TRUE(wait_for([&] { return view.clients() == 1; }, 5.0));
+
+  const auto c = small(50);
+  auto env = experiment::make_env(c);
+  experiment::RunOptions o;
+  o.out_dir = fresh_dir("live").string();
+  o.observer = &obs;
+  o.control_observer = &cobs;
+  experiment::run_learning(c, *env, o);
+  client.join();
+  EXPECT_TRUE(got_all.load()) << body.substr(0, 400);
+  EXPECT_THAT(body, HasSubstr("event: frame"));
+  EXPECT_THAT(body, HasSubstr("event: trials"));
+  EXPECT_THAT(body, HasSubstr("\"name\":\"sim\""));
+  EXPECT_TRUE(wait_for([&] { return view.clients() == 0; }, 5.0));
+}
+
+TEST(LiveView, APortInUseIsAnInputError) {
+  LiveView a(ViewOptions{});
+  ViewOptions o;
+  o.port = a.port();
+  expect_input_error([&] { LiveView b(o); }, fmt::format("view address 127.0.0.1:{}: cannot bind it", a.port()));
+  o.port = 70000;
+  expect_input_error([&] { LiveView b(o); }, "view port 70000 is out of range");
+}
+
+TEST(LiveView, ClientsPastTheLimitAreRefused) {
+  ViewOptions o;
+  o.max_clients = 1;
+  LiveView view(o);
+  std::atomic<bool> stop{false};
+  std::thread first([&] {
+    httplib::Client c("127.0.0.1", view.port());
+    c.Get("/api/stream", [&](const char*, std::size_t) { return !stop.load(); });
+  });
+  ASSERT_TRUE(wait_for([&] { return view.clients() == 1; }, 5.0));
+  httplib::Client c("127.0.0.1", view.port());
+  const auto res = c.Get("/api/stream");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 503);
+  stop.store(true);
+  view.observer_for("sim");  // a panel, so that frames flow and the first stream notices
+  first.join();
+}
+
+TEST(LiveView, ServesThePage) {
+  LiveView view(ViewOptions{});
+  httplib::Client c("127.0.0.1", view.port());
+  const auto page = c.Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_THAT(page->body, HasSubstr("<canvas"));
+  const auto info = c.Get("/api/info");
+  ASSERT_TRUE(info);
+  EXPECT_THAT(info->body, HasSubstr("\"mode\":\"live\""));
+}
+
+TEST(Fanout, PassesEveryEventOn) {
+  struct Count final : experiment::RunObserver, envs::ControlObserver {
+    int trials = 0, decisions = 0, steps = 0;
+    void on_trial(const experiment::TrialRecord&, const experiment::RunSummary&) override { ++trials; }
+    void on_decision(int, const envs::Observation&, const learning::Decision&) override { ++decisions; }
+    void on_control_step(const envs::ControlSample&) override { ++steps; }
+  } a, b;
+  RunFanout run{&a, nullptr, &b};
+  ControlFanout control{&a, &b};
+  const auto c = small(5);
+  auto env = experiment::make_env(c);
+  experiment::RunOptions o;
+  o.out_dir = fresh_dir("fanout").string();
+  o.observer = &run;
+  o.control_observer = &control;
+  const auto s = experiment::run_learning(c, *env, o);
+  EXPECT_EQ(a.trials, 5);
+  EXPECT_EQ(b.trials, 5);
+  EXPECT_EQ(a.decisions, b.decisions);
+  EXPECT_EQ(a.steps, s.steps);
+  EXPECT_EQ(b.steps, s.steps);
+}
+
+TEST(Pacer, HoldsASimulationToRealTimeTimesSpeed) {
+  Pacer p(10.0, 0.02);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 50; ++i) p.on_control_step({});  // 1 s simulated, 0.1 s at 10x
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GT(s, 0.08);
+  EXPECT_LT(s, 0.5);
+}
+
+TEST(RecorderAndReplay, ARecordedRunReadsBackAndServes) {
+  const auto dir = fresh_dir("record");
+  const auto c = small(25);
+  auto env = experiment::make_env(c);
+  Recorder rec(dir.string(), env->control_dt_s(), RecordOptions{10, 2.0, 500});
+  experiment::RunOptions o;
+  o.out_dir = dir.string();
+  o.observer = &rec;
+  o.control_observer = &rec;
+  experiment::run_learning(c, *env, o);
+  EXPECT_EQ(rec.recorded(), 3);  // trials 1, 10, 20
+
+  const RunFolder run = load_run(dir.string());
+  ASSERT_EQ(run.trials.size(), 25U);
+  EXPECT_TRUE(run.trials[0].has_stats);
+  EXPECT_GT(run.trials.back().mean_sigma, 0.0);
+  ASSERT_EQ(run.motion.count(1), 1U);
+  ASSERT_EQ(run.motion.count(10), 1U);
+  ASSERT_EQ(run.motion.count(25), 1U);  // trace.csv: the last trial
+  EXPECT_LE(run.motion.at(10).back().t_s, 2.0 + 1e-9);
+  EXPECT_EQ(run.summary.at("trials"), 25);
+
+  ReplayView view(run, ViewOptions{});
+  httplib::Client cl("127.0.0.1", view.port());
+  const auto info = cl.Get("/api/info");
+  ASSERT_TRUE(info);
+  EXPECT_THAT(info->body, HasSubstr("\"mode\":\"replay\""));
+  EXPECT_THAT(info->body, HasSubstr("\"recorded\":[1,10,20,25]"));
+  const auto m = cl.Get("/api/motion/10");
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->status, 200);
+  EXPECT_THAT(m->body, HasSubstr("\"samples\":[[0.020,"));
+  const auto missing = cl.Get("/api/motion/3");
+  ASSERT_TRUE(missing);
+  EXPECT_EQ(missing->status, 404);
+}
+
+TEST(Replay, BadFoldersAreInputErrors) {
+  const auto dir = fresh_dir("bad");
+  expect_input_error([&] { load_run(dir.string()); }, "no such folder");
+  fs::create_directories(dir);
+  expect_input_error([&] { load_run(dir.string()); }, "is not a vrl run folder: it has no trials.csv");
+  std::ofstream(dir / "trials.csv") << "trial,steps,hold_s,units_critic,units_actor,success\n1,2,0.04,1,1,0\n2,x,1,1,1,0\n";
+  expect_input_error([&] { load_run(dir.string()); }, "trials.csv' line 3: 'x' is not a number");
+  std::ofstream(dir / "trials.csv") << "hello\n";
+  expect_input_error([&] { load_run(dir.string()); }, "not a vrl file");
+}
+
+}  // namespace
+}  // namespace vrl::viewer

@@ -1,0 +1,79 @@
+// Helpers shared by the view's tests: argument parsing, starting vrl and reading its URL,
+// and a small pass/fail tally that ends with the 'N passed, N failed' line.
+import { spawn } from 'node:child_process';
+import { once } from 'node:events';
+
+export function args() {
+  const out = {};
+  const a = process.argv.slice(2);
+  for (let i = 0; i < a.length; i += 2) out[a[i].replace(/^--/, '')] = a[i + 1];
+  for (const k of ['vrl', 'out']) {
+    if (!out[k]) {
+      console.error(`usage: node ${process.argv[1]} --vrl PATH_TO_VRL --out DIR [--screenshot FILE]`);
+      process.exit(2);
+    }
+  }
+  return out;
+}
+
+// starts vrl; resolves with the child and the URL it printed as "view: URL"
+export async function startVrl(vrl, argv, { timeoutMs = 30000 } = {}) {
+  const child = spawn(vrl, argv, { stdio: ['ignore', 'pipe', 'pipe'] });
+  let stdout = '';
+  let stderr = '';
+  child.stdout.setEncoding('utf8');
+  child.stderr.setEncoding('utf8');
+  child.stderr.on('data', (d) => { stderr += d; });
+  const url = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error(`no 'view:' line within ${timeoutMs} ms; stderr: ${stderr}`)), timeoutMs);
+    child.stdout.on('data', (d) => {
+      stdout += d;
+      const m = /^view: (http:\/\/\S+)$/m.exec(stdout);
+      if (m) {
+        clearTimeout(timer);
+        resolve(m[1]);
+      }
+    });
+    child.on('exit', (code) => {
+      clearTimeout(timer);
+      reject(new Error(`vrl exited (${code}) before printing its URL; stderr: ${stderr}`));
+    });
+  });
+  const exited = once(child, 'exit').then(([code, signal]) => ({ code, signal, stdout, stderr }));
+  child.stdout.on('data', (d) => { stdout += d; });
+  return { child, url, exited, output: () => ({ stdout, stderr }) };
+}
+
+// runs vrl to the end without reading a URL
+export async function runVrl(vrl, argv) {
+  const child = spawn(vrl, argv, { stdio: ['ignore', 'pipe', 'pipe'] });
+  let stdout = '';
+  let stderr = '';
+  child.stdout.on('data', (d) => { stdout += d; });
+  child.stderr.on('data', (d) => { stderr += d; });
+  const [code] = await once(child, 'exit');
+  return { code, stdout, stderr };
+}
+
+export function tally(name) {
+  let passed = 0;
+  let failed = 0;
+  return {
+    check(cond, what) {
+      if (cond) {
+        passed++;
+        console.log(`ok: ${what}`);
+      } else {
+        failed++;
+        console.log(`FAIL: ${what}`);
+      }
+      return cond;
+    },
+    finish() {
+      console.log(`${name}: ${passed} passed, ${failed} failed`);
+      process.exit(failed === 0 && passed > 0 ? 0 : 1);
+    },
+  };
+}
+
+export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
