@@ -5,6 +5,6 @@ target_link_libraries(vrl_devices PUBLIC vrl::core)
 vrl_test(devices_test
   test/lifecycle_test.cpp
   test/input_device_test.cpp
-  test/tracker_test.cpp
+  test/tracker_test.cpp test/hand_fit_test.cpp
   test/estimator_test.cpp
   LIBS vrl::devices)

@@ -199,4 +199,50 @@ PendulumEstimate PendulumEstimator::estimate(double now_s) const {
   return e;
 }
 
+void validate(const HandFitParams& p) {
+  core::require(p.window_s > 0.0, "hand_fit.window_s", "> 0", p.window_s);
+  core::require(p.timeout_s > 0.0, "hand_fit.timeout_s", "> 0", p.timeout_s);
+}
+
+HandFitEstimator::HandFitEstimator(const HandFitParams& params, double max_rate_hz)
+    : params_((validate(params), params)),
+      buf_(static_cast<std::size_t>(std::ceil(params.window_s * max_rate_hz)) + 2) {}
+
+void HandFitEstimator::reset() {
+  buf_.clear();
+  last_seq_ = 0;
+}
+
+void HandFitEstimator::update(const DeviceReading& r) {
+  if (!r.valid || r.seq == last_seq_) return;
+  last_seq_ = r.seq;
+  buf_.push({r.t_s, r.x_m});  // the oldest reading drops out when full
+}
+
+HandFitEstimator::Estimate HandFitEstimator::estimate(double now_s) const {
+  Estimate e;
+  const std::size_t n = buf_.size();
+  if (n < 3 || now_s - buf_[n - 1][0] > params_.timeout_s) return e;
+  // least squares over the readings inside the window, times relative to the newest
+  const double t_end = buf_[n - 1][0];
+  double sw = 0, st = 0, sx = 0, stt = 0, stx = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = buf_[i][0] - t_end;
+    if (t < -params_.window_s - 1e-12) continue;
+    sw += 1;
+    st += t;
+    sx += buf_[i][1];
+    stt += t * t;
+    stx += t * buf_[i][1];
+  }
+  const double det = sw * stt - st * st;
+  if (sw < 3 || det <= 0) return e;
+  const double slope = (sw * stx - st * sx) / det;
+  const double icpt = (sx - slope * st) / sw;
+  e.x_dot_m_s = slope;
+  e.x_m = icpt + slope * (now_s - t_end);
+  e.valid = true;
+  return e;
+}
+
 }  // namespace vrl::devices

@@ -209,4 +209,44 @@ class PendulumEstimator {
   double fit_t_ = 0.0, theta0_ = 0.0, theta_dot_ = 0.0, x0_ = 0.0, x_dot_ = 0.0;
 };
 
+/// Parameters of HandFitEstimator.
+struct HandFitParams {
+  double window_s = 0.01;   ///< readings in the line fit (s), > 0; the estimate lags by about half
+  double timeout_s = 0.1;   ///< stale after no new reading for longer than this (s), > 0
+};
+
+/// Throws core::InputError naming the bad field.
+void validate(const HandFitParams& p);
+
+template <class V>
+void visit(V& v, HandFitParams& p) {
+  v("hand_fit.window_s", p.window_s, "s, line-fit window over device readings");
+  v("hand_fit.timeout_s", p.timeout_s, "s");
+}
+
+/// The hand position and velocity at the device's own rate: a least-squares line through the
+/// readings of the last window_s. Virtual space drives eq. (1) with the velocity change of this
+/// fit over each 20 ms period, which lags the true hand by about window_s / 2, where a second
+/// difference at the control period lags by a whole period. No allocation after construction.
+class HandFitEstimator {
+ public:
+  /// `max_rate_hz` bounds the readings a window can hold.
+  HandFitEstimator(const HandFitParams& params, double max_rate_hz);
+  void reset();
+  /// Feeds one reading; a repeated sequence number or an invalid reading is ignored.
+  void update(const DeviceReading& reading);
+  struct Estimate {
+    double x_m = 0.0;
+    double x_dot_m_s = 0.0;
+    bool valid = false;  ///< at least 3 readings in the window and not stale
+  };
+  /// The line at `now_s`.
+  Estimate estimate(double now_s) const;
+
+ private:
+  HandFitParams params_;
+  RingBuffer<std::array<double, 2>> buf_;  // (t, x)
+  std::uint64_t last_seq_ = 0;
+};
+
 }  // namespace vrl::devices

@@ -27,6 +27,11 @@ void validate(const HardwareParams& p, const TimingParams& t) {
   devices::validate(p.tracker);
   devices::validate(p.hand_estimator);
   devices::validate(p.pendulum_estimator);
+  devices::validate(p.hand_fit);
+  if (p.hand_accel != "fit" && p.hand_accel != "difference") {
+    throw core::InputError("config: hardware.hand_accel must be \"fit\" or \"difference\" (got \"" +
+                           p.hand_accel + "\")");
+  }
   core::require(p.warmup_s >= 0.0 && p.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", p.warmup_s);
 }
 
@@ -123,7 +128,9 @@ VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const
     : ArmEnvBase(task, timing, hw, false, run_seed),
       integrator_(tasks::parse_integrator(task.pendulum.integrator)),
       device_(hw.device),
-      hand_(hw.hand_estimator) {}
+      hand_(hw.hand_estimator),
+      fit_(hw.hand_fit, hw.device.rate_hz),
+      use_fit_(hw.hand_accel == "fit") {}
 
 void VirtualEnv::begin(double theta0_rad, core::Rng&) {
   pendulum_ = {theta0_rad, 0.0};
@@ -132,20 +139,35 @@ void VirtualEnv::begin(double theta0_rad, core::Rng&) {
   device_.configure();
   device_.activate();
   hand_.reset();
+  fit_.reset();
+  v_prev_ = 0.0;
 }
 
 void VirtualEnv::sense(double t_s, core::Rng& rng) {
   device_.sample(t_s, world_.hand_x_m(), 0.0, world_.hand_z_m(), rng);
+  fit_.update(device_.latest(t_s));
 }
 
 bool VirtualEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
-  hand_.update(t_s, device_.latest(t_s));
+  const auto reading = device_.latest(t_s);
+  hand_.update(t_s, reading);
   const auto e = hand_.estimate(t_s);
-  if (!e.valid) return false;
+  double x = e.x_m, v = e.x_dot_m_s, a = e.x_ddot_m_s2;
+  if (use_fit_) {
+    // the velocity change of the 1 kHz fit over this period: about 5 ms behind the hand
+    const auto f = fit_.estimate(t_s);
+    if (!f.valid) return false;
+    x = f.x_m;
+    v = f.x_dot_m_s;
+    a = (v - v_prev_) / timing_.control_dt_s;
+    v_prev_ = v;
+  } else if (!e.valid) {
+    return false;
+  }
   // virtual space: eq. (1) driven by the measured hand; t = 0 is the trial's first state
-  if (t_s > 0.0) pendulum_ = tasks::step(task_.pendulum, integrator_, pendulum_, e.x_ddot_m_s2);
-  obs = {pendulum_.theta_rad, pendulum_.theta_dot_rad_s, e.x_m, e.x_dot_m_s};
-  x_measured_m = e.x_m;
+  if (t_s > 0.0) pendulum_ = tasks::step(task_.pendulum, integrator_, pendulum_, a);
+  obs = {pendulum_.theta_rad, pendulum_.theta_dot_rad_s, x, v};
+  x_measured_m = x;
   return true;
 }
 

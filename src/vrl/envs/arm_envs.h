@@ -22,6 +22,8 @@ struct HardwareParams {
   devices::TrackerParams tracker;
   devices::HandEstimatorParams hand_estimator;
   devices::PendulumEstimatorParams pendulum_estimator;
+  devices::HandFitParams hand_fit;
+  std::string hand_accel = "fit";  ///< virtual: "fit" (1 kHz line fit) or "difference" (20 ms)
   double warmup_s = 0.1;  ///< sensors run this long, hand held still, before a trial starts
 };
 
@@ -82,6 +84,9 @@ class VirtualEnv final : public ArmEnvBase {
   tasks::AngleIntegrator integrator_;
   devices::SimHapticDevice device_;
   devices::HandEstimator hand_;
+  devices::HandFitEstimator fit_;
+  bool use_fit_;
+  double v_prev_ = 0.0;
   tasks::PendulumState pendulum_;
 };
 

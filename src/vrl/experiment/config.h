@@ -126,6 +126,8 @@ void visit(V& v, C& c) {
   devices::visit(v, hw.tracker);
   devices::visit(v, hw.hand_estimator);
   devices::visit(v, hw.pendulum_estimator);
+  devices::visit(v, hw.hand_fit);
+  v("hardware.hand_accel", hw.hand_accel, "virtual: fit | difference");
   auto& n = c.net;
   v("net.clock", n.clock, "lockstep | realtime");
   v("net.bind_host", n.bind_host, "address nodes listen on; non-loopback requires CURVE");
