@@ -143,10 +143,16 @@ def main():
             elif body == "device_input":
                 last_seq = req.seq
                 d = req.device_input
+                out = rep.device_reading
                 for t, x, z in zip(d.truth_t_s, d.truth_x_m, d.truth_z_m):
                     device.sample(t, x, z)
+                    # the newest reading after each sample, for the virtual space's 1 kHz fit
+                    s = device.latest(t)
+                    out.stream_t_capture_s.append(s[0] if s else 0.0)
+                    out.stream_seq.append(s[1] if s else 0)
+                    out.stream_x_m.append(s[2] if s else float("nan"))
+                    out.stream_valid.append(s is not None)
                 r = device.latest(d.t_s)
-                out = rep.device_reading
                 out.period = d.period
                 out.source_stamp_s = time.monotonic()
                 if r is None:

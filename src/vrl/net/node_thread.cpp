@@ -17,10 +17,10 @@ std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams&
 
 NodeThread::NodeThread(pb::Role role, const experiment::NetParams& local, const ServerSecurity& sec, int port,
                        bool echo)
-    : ctx_(1), log_(std::string(role_name(role))) {
+    : ctx_(std::make_unique<zmq::context_t>(1)), log_(std::string(role_name(role))) {
   log_.set_echo(echo);
   node_ = make_node(role, local, log_);
-  server_ = std::make_unique<Server>(ctx_, local.bind_host, port, sec, static_cast<std::size_t>(local.max_message_bytes));
+  server_ = std::make_unique<Server>(*ctx_, local.bind_host, port, sec, static_cast<std::size_t>(local.max_message_bytes));
   endpoint_ = server_->endpoint();
   thread_ = std::thread([this] {
     ServeOptions o;
@@ -45,6 +45,8 @@ void NodeThread::quit() {
   // the socket closes with the thread's end, as when a process dies
   if (server_ != nullptr) refused_.store(server_->refused_clients());
   server_.reset();
+  // closing the context waits until libzmq has released the port
+  if (ctx_ != nullptr) ctx_->close();
 }
 
 int NodeThread::port() const {

@@ -42,7 +42,7 @@ class NodeThread {
   EventLog& log() { return log_; }
 
  private:
-  zmq::context_t ctx_;
+  std::unique_ptr<zmq::context_t> ctx_;
   EventLog log_;
   std::unique_ptr<NodeLogic> node_;
   std::unique_ptr<Server> server_;

@@ -352,12 +352,18 @@ void DeviceNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope&
     return;
   }
   const auto& in = req.device_input();
-  for (int i = 0; i < in.truth_t_s_size(); ++i) {
-    device_->sample(in.truth_t_s(i), in.truth_x_m(i), 0.0, in.truth_z_m(i), rng_);
-  }
-  const auto r = device_->latest(in.t_s());
   auto* out = reply.mutable_device_reading();
   out->Clear();
+  for (int i = 0; i < in.truth_t_s_size(); ++i) {
+    device_->sample(in.truth_t_s(i), in.truth_x_m(i), 0.0, in.truth_z_m(i), rng_);
+    // what an estimator at the device's rate sees after each sample
+    const auto s = device_->latest(in.truth_t_s(i));
+    out->add_stream_t_capture_s(s.t_s);
+    out->add_stream_seq(s.seq);
+    out->add_stream_x_m(s.x_m);
+    out->add_stream_valid(s.valid);
+  }
+  const auto r = device_->latest(in.t_s());
   out->set_period(in.period());
   out->set_t_capture_s(r.t_s);
   out->set_reading_seq(r.seq);
@@ -376,6 +382,8 @@ std::string VirtualNode::open(const pb::Hello& hello) {
     cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
     integrator_ = tasks::parse_integrator(cfg_.task.pendulum.integrator);
     hand_ = std::make_unique<devices::HandEstimator>(cfg_.hardware.hand_estimator);
+    fit_ = std::make_unique<devices::HandFitEstimator>(cfg_.hardware.hand_fit, cfg_.hardware.device.rate_hz);
+    use_fit_ = cfg_.hardware.hand_accel == "fit";
   } catch (const core::InputError& e) {
     hand_.reset();
     return std::string("virtual space cannot start the run: ") + e.what();
@@ -409,6 +417,8 @@ void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope
   if (req.has_trial_start()) {
     pendulum_ = {req.trial_start().theta0_rad(), 0.0};
     hand_->reset();
+    fit_->reset();
+    v_prev_ = 0.0;
     in_trial_ = true;
     set_ack(reply, state());
     return;
@@ -419,19 +429,36 @@ void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope
   }
   const auto& in = req.virtual_input();
   const auto& r = in.reading();
+  // the readings at the device's rate first, as the embedded environment feeds them
+  for (int i = 0; i < r.stream_t_capture_s_size(); ++i) {
+    fit_->update({r.stream_t_capture_s(i), r.stream_seq(i), r.stream_x_m(i), 0.0, 0.0, r.stream_valid(i)});
+  }
   devices::DeviceReading reading{r.t_capture_s(), r.reading_seq(), r.x_m(), r.y_m(), r.z_m(), r.valid()};
   const double t = in.t_s();
   hand_->update(t, reading);
   const auto e = hand_->estimate(t);
+  double x = e.x_m, v = e.x_dot_m_s, a = e.x_ddot_m_s2;
+  bool valid = e.valid;
+  if (use_fit_) {
+    // the velocity change of the fit over this period
+    const auto f = fit_->estimate(t);
+    valid = f.valid;
+    if (valid) {
+      x = f.x_m;
+      v = f.x_dot_m_s;
+      a = (v - v_prev_) / cfg_.timing.control_dt_s;
+      v_prev_ = v;
+    }
+  }
   auto* out = reply.mutable_virtual_state();
   out->set_period(in.period());
   out->set_t_s(t);
-  out->set_valid(e.valid);
-  if (e.valid) {
+  out->set_valid(valid);
+  if (valid) {
     // eq. (1) driven by the measured hand; t = 0 is the trial's first state
-    if (t > 0.0) pendulum_ = tasks::step(cfg_.task.pendulum, integrator_, pendulum_, e.x_ddot_m_s2);
-    out->set_x_m(e.x_m);
-    out->set_x_dot_m_s(e.x_dot_m_s);
+    if (t > 0.0) pendulum_ = tasks::step(cfg_.task.pendulum, integrator_, pendulum_, a);
+    out->set_x_m(x);
+    out->set_x_dot_m_s(v);
   }
   out->set_theta_rad(pendulum_.theta_rad);
   out->set_theta_dot_rad_s(pendulum_.theta_dot_rad_s);

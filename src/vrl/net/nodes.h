@@ -152,8 +152,10 @@ class DeviceNode final : public NodeLogic {
   bool stopped_ = false;
 };
 
-/// The virtual-space node: the hand estimator turns device readings into x, x_dot, x_ddot and
-/// eq. (1) steps with the measured x_ddot, exactly as envs::VirtualEnv does.
+/// The virtual-space node: exactly as envs::VirtualEnv, the hand's x, x_dot and the x_ddot that
+/// drives eq. (1) come from the device readings: with hardware.hand_accel = "fit" from a line
+/// fit over the readings at the device's rate (DeviceReading.stream_*), with "difference" from
+/// the 20 ms hand estimator.
 class VirtualNode final : public NodeLogic {
  public:
   explicit VirtualNode(EventLog& log) : log_(log) {}
@@ -168,6 +170,9 @@ class VirtualNode final : public NodeLogic {
   experiment::Config cfg_;
   tasks::AngleIntegrator integrator_ = tasks::AngleIntegrator::kSemiImplicit;
   std::unique_ptr<devices::HandEstimator> hand_;
+  std::unique_ptr<devices::HandFitEstimator> fit_;
+  bool use_fit_ = true;
+  double v_prev_ = 0.0;
   tasks::PendulumState pendulum_;
   bool stopped_ = false;
   bool in_trial_ = false;

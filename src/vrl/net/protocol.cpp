@@ -29,7 +29,12 @@ bool truth_ok(const google::protobuf::RepeatedField<double>& t,
 
 bool reading_ok(const pb::DeviceReading& r) {
   // an invalid reading carries NaN coordinates (devices::DeviceReading); only valid ones must be finite
-  if (!finite(r.t_capture_s()) || !finite(r.source_stamp_s())) return false;
+  if (!finite(r.source_stamp_s()) || (r.valid() && !finite(r.t_capture_s()))) return false;
+  const int n = r.stream_t_capture_s_size();
+  if (r.stream_seq_size() != n || r.stream_x_m_size() != n || r.stream_valid_size() != n) return false;
+  for (int i = 0; i < n; ++i) {
+    if (r.stream_valid(i) && !(finite(r.stream_t_capture_s(i)) && finite(r.stream_x_m(i)))) return false;
+  }
   return !r.valid() || (finite(r.x_m()) && finite(r.y_m()) && finite(r.z_m()));
 }
 

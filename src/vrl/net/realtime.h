@@ -2,6 +2,7 @@
 // The realtime clock of the control loop: periods on CLOCK_MONOTONIC with absolute deadlines
 // (a late period never shifts the ones after it), and the per-period timing record.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -58,14 +59,15 @@ class TimingLog {
   void add(const PeriodTiming& t);
   const std::vector<PeriodTiming>& records() const { return records_; }
   std::uint64_t overruns() const { return overruns_; }
-  std::uint64_t periods() const { return periods_; }
+  /// Periods so far; safe to read while the control thread runs.
+  std::uint64_t periods() const { return periods_.load(); }
   /// The records as CSV with a header line.
   std::string csv() const;
 
  private:
   std::vector<PeriodTiming> records_;
   std::uint64_t overruns_ = 0;
-  std::uint64_t periods_ = 0;
+  std::atomic<std::uint64_t> periods_{0};
 };
 
 }  // namespace vrl::net

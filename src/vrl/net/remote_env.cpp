@@ -82,6 +82,8 @@ std::vector<LinkStats> RemoteEnv::link_stats() const {
 }
 
 void RemoteEnv::stop_all(const std::string& reason) {
+  // from the control thread itself (overruns), the loop stays; from outside it ends first
+  if (loop_.joinable() && std::this_thread::get_id() != loop_.get_id()) stop_loop();
   for (auto& l : links_) {
     if (!l->up) continue;
     l->stop.mutable_stop()->set_reason(reason);
@@ -235,6 +237,8 @@ bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, boo
 
 envs::Observation RemoteEnv::reset(core::Rng& rng) {
   const double theta0 = core::deg_to_rad(c_.task.theta0_std_deg) * rng.normal();
+  // the control thread ends with the trial; the links are this thread's again
+  stop_loop();
   ++trial_;
   if (gave_up_) {
     // the lost node's message stays the fault of every later trial
@@ -278,80 +282,174 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
                                        "hardware.warmup_s or the sensor rate",
                                        c_.hardware.warmup_s));
   }
+  last_obs_ = obs_;
+  last_valid_ = true;
+  if (realtime_) start_loop();
   return obs_;
+}
+
+bool RemoteEnv::control_period(double late_s, PeriodOut& out) {
+  // the same linear interpolation between 20 ms set points as the embedded environment
+  const double dt = c_.timing.control_dt_s;
+  const auto sp = move_.at(t_in_move_s_);
+  const double x_next = move_.at(t_in_move_s_ + dt).x_m;
+  const double t_sent = monotonic_s();
+  const double stamp_before = obs_stamp_s_;
+  double x_meas = 0.0;
+  const bool ok = period(++period_, t_s_, t_s_ + dt, false, sp.x_m, (x_next - sp.x_m) / dt, x_meas);
+  t_in_move_s_ += dt;
+  t_s_ += dt;
+  out = {ok, obs_valid_, obs_, t_s_, sp.x_m, x_meas};
+  if (!realtime_) return ok;
+  // realtime: the period's timing, and the overrun rule
+  const double t_done = monotonic_s();
+  PeriodTiming pt;
+  pt.trial = trial_;
+  pt.period = period_;
+  pt.wake_late_s = late_s;
+  pt.cycle_s = t_done - t_sent;
+  pt.latency_s = t_sent - stamp_before;
+  pt.overrun = t_done > clock_.deadline_s() + dt;
+  timing_.add(pt);
+  overruns_in_a_row_ = pt.overrun ? overruns_in_a_row_ + 1 : 0;
+  if (pt.overrun && options_.log) {
+    options_.log->log(fmt::format("overrun: period {} of trial {} ended {:.3f} ms after its deadline", period_, trial_,
+                                  (t_done - clock_.deadline_s() - dt) * 1e3));
+  }
+  if (overruns_in_a_row_ >= c_.net.max_overruns) {
+    fault_ = fmt::format("{} overruns in a row: stopping the robot", overruns_in_a_row_);
+    if (options_.log) options_.log->log("safety: " + fault_);
+    stop_all(fault_);
+    overruns_in_a_row_ = 0;
+    pending_fault_ = true;
+    out.ok = false;
+  }
+  return out.ok;
+}
+
+void RemoteEnv::start_loop() {
+  VRL_CHECK(!loop_.joinable());
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    quit_loop_ = false;
+    has_u_ = false;
+    head_ = tail_ = 0;
+  }
+  loop_ = std::thread([this] {
+    // one set point per period on absolute deadlines; the learner only posts decisions, so a
+    // slow learning update delays a decision (counted), never a set point
+    std::int64_t k = 0;
+    bool broken = false;
+    for (;;) {
+      const double late = clock_.wait_next();
+      double u = 0.0;
+      bool fresh = false;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (quit_loop_) return;
+        if (k % steps_per_decision_ == 0) {
+          fresh = has_u_;
+          u = u_;
+          has_u_ = false;
+        }
+      }
+      if (k % steps_per_decision_ == 0) {
+        if (fresh) {
+          const auto start = move_.at(t_in_move_s_);
+          move_ = robot::MinJerkMove(start, start.x_m + u, c_.task.planner.move_duration_s);
+          t_in_move_s_ = 0.0;
+        } else if (k > 0 || trial_ > 0) {
+          ++late_decisions_;
+          if (options_.log && late_decisions_ <= 10) {
+            options_.log->log(fmt::format("late decision at period {} of trial {}: the move continues", period_ + 1, trial_));
+          }
+        }
+      }
+      ++k;
+      PeriodOut out;
+      if (broken || stop_requested()) {
+        // after a fault no set point is sent; the robot's watchdog holds the arm
+        out.ok = false;
+      } else if (!control_period(late, out)) {
+        broken = true;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (head_ - tail_ < results_.size()) results_[head_++ % results_.size()] = out;
+      }
+      cv_.notify_all();
+    }
+  });
+}
+
+void RemoteEnv::stop_loop() {
+  if (!loop_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    quit_loop_ = true;
+  }
+  loop_.join();
 }
 
 envs::StepResult RemoteEnv::step(double u_m, core::Rng& /*rng*/) {
   envs::StepResult r;
   // never command the arm from an invalid measurement, a non-finite action or a broken link
-  if (pending_fault_ || !obs_valid_ || !std::isfinite(u_m) || stop_requested()) {
+  const bool valid = realtime_ ? last_valid_ : obs_valid_;
+  if (pending_fault_ || !valid || !std::isfinite(u_m) || stop_requested()) {
     if (stop_requested()) {
+      stop_all("stopped by request");
       fault_ = "stopped by request";
-      stop_all(fault_);
     } else if (!pending_fault_) {
-      fault_ = !obs_valid_ ? "measurement invalid before the decision" : "action is not finite";
+      fault_ = !valid ? "measurement invalid before the decision" : "action is not finite";
     }
     r.status = envs::StepStatus::kFault;
-    r.obs = obs_;
+    r.obs = realtime_ ? last_obs_ : obs_;
     return r;
   }
-  const auto start = move_.at(t_in_move_s_);
-  move_ = robot::MinJerkMove(start, start.x_m + u_m, c_.task.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
-  const double dt = c_.timing.control_dt_s;
+  if (!realtime_) {
+    const auto start = move_.at(t_in_move_s_);
+    move_ = robot::MinJerkMove(start, start.x_m + u_m, c_.task.planner.move_duration_s);
+    t_in_move_s_ = 0.0;
+  } else {
+    std::lock_guard<std::mutex> lock(mu_);
+    u_ = u_m;
+    has_u_ = true;
+  }
   for (int i = 0; i < steps_per_decision_; ++i) {
-    // the same linear interpolation between 20 ms set points as the embedded environment
-    const auto sp = move_.at(t_in_move_s_);
-    const double x_next = move_.at(t_in_move_s_ + dt).x_m;
-    double x_meas = 0.0;
-    double late = 0.0;
-    if (realtime_) late = clock_.wait_next();
-    const double t_sent = monotonic_s();
-    const bool ok = period(++period_, t_s_, t_s_ + dt, false, sp.x_m, (x_next - sp.x_m) / dt, x_meas);
-    if (realtime_) {
-      const double t_done = monotonic_s();
-      PeriodTiming pt;
-      pt.trial = trial_;
-      pt.period = period_;
-      pt.wake_late_s = late;
-      pt.cycle_s = t_done - t_sent;
-      pt.latency_s = t_sent - obs_stamp_s_;
-      pt.overrun = t_done > clock_.deadline_s() + dt;
-      timing_.add(pt);
-      overruns_in_a_row_ = pt.overrun ? overruns_in_a_row_ + 1 : 0;
-      if (pt.overrun && options_.log) {
-        options_.log->log(fmt::format("overrun: period {} of trial {} ended {:.3f} ms after its deadline", period_,
-                                      trial_, (t_done - clock_.deadline_s() - dt) * 1e3));
-      }
-      if (overruns_in_a_row_ >= c_.net.max_overruns) {
-        fault_ = fmt::format("{} overruns in a row: stopping the robot", overruns_in_a_row_);
-        if (options_.log) options_.log->log("safety: " + fault_);
-        stop_all(fault_);
-        overruns_in_a_row_ = 0;
-        pending_fault_ = true;
-        r.status = envs::StepStatus::kFault;
-        break;
-      }
+    PeriodOut out;
+    if (!realtime_) {
+      control_period(0.0, out);
+    } else {
+      // the control thread's next period
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [this] { return head_ > tail_; });
+      out = results_[tail_++ % results_.size()];
     }
-    if (!ok) {
+    if (!out.ok) {
+      if (fault_.empty()) fault_ = "stopped by request";
       r.status = envs::StepStatus::kFault;
       break;
     }
-    t_in_move_s_ += dt;
-    t_s_ += dt;
     ++r.control_steps;
-    if (observer_ != nullptr) observer_->on_control_step({t_s_, sp.x_m, x_meas, obs_.theta_rad});
-    if (!obs_valid_) {
+    r.obs = out.obs;
+    if (observer_ != nullptr) observer_->on_control_step({out.t_s, out.x_command_m, out.x_measured_m, out.obs.theta_rad});
+    if (!out.obs_valid) {
       fault_ = "measurement became invalid (sensor stale or dropped out)";
       r.status = envs::StepStatus::kFault;
       break;
     }
-    if (tasks::failed(c_.task.failure, obs_.theta_rad, obs_.x_m)) {
+    if (tasks::failed(c_.task.failure, out.obs.theta_rad, out.obs.x_m)) {
       r.status = envs::StepStatus::kFailed;
       break;
     }
   }
-  r.obs = obs_;
+  if (!realtime_) {
+    r.obs = obs_;
+  } else if (r.control_steps == 0) {
+    r.obs = last_obs_;
+  }
+  last_obs_ = r.obs;
+  last_valid_ = r.status != envs::StepStatus::kFault;
   return r;
 }
 

@@ -6,7 +6,11 @@
 // simulated hand truth to the device node and the device reading to the virtual-space node,
 // and returns the virtual space's state to the learner.
 
+#include <array>
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -75,8 +79,10 @@ class RemoteEnv final : public envs::Env {
   /// Sends Stop to every node with an open session.
   void stop_all(const std::string& reason);
   std::vector<LinkStats> link_stats() const;
-  /// Realtime timing so far (empty in lockstep).
+  /// Realtime timing so far (empty in lockstep). Read it after stop_all().
   const TimingLog& timing() const { return timing_; }
+  /// Realtime: decisions that were not ready at their period (the move went on meanwhile).
+  std::uint64_t late_decisions() const { return late_decisions_; }
 
  private:
   struct Link;
@@ -87,6 +93,18 @@ class RemoteEnv final : public envs::Env {
   bool period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
               double& x_measured_m);
   bool stop_requested() const { return options_.stop != nullptr && options_.stop->load(); }
+  // one control period's outcome, as the learner's thread consumes it
+  struct PeriodOut {
+    bool ok = false;
+    bool obs_valid = false;
+    envs::Observation obs;
+    double t_s = 0.0;
+    double x_command_m = 0.0;
+    double x_measured_m = 0.0;
+  };
+  bool control_period(double late_s, PeriodOut& out);
+  void start_loop();
+  void stop_loop();
 
   experiment::Config c_;
   RemoteOptions options_;
@@ -102,7 +120,7 @@ class RemoteEnv final : public envs::Env {
   std::int64_t trial_ = 0;
   envs::Observation obs_;
   bool obs_valid_ = false;
-  bool pending_fault_ = false;
+  std::atomic<bool> pending_fault_{false};
   bool gave_up_ = false;
   bool ever_open_ = false;
   std::string fault_;
@@ -111,6 +129,18 @@ class RemoteEnv final : public envs::Env {
   TimingLog timing_;
   double obs_stamp_s_ = 0.0;  // source time of the measurement behind obs_, learner's clock
   int overruns_in_a_row_ = 0;
+  // realtime: the control thread, the decision it is handed, and the periods it hands back
+  std::thread loop_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool quit_loop_ = false;
+  bool has_u_ = false;
+  double u_ = 0.0;
+  std::array<PeriodOut, 64> results_{};
+  std::uint64_t head_ = 0, tail_ = 0;
+  std::uint64_t late_decisions_ = 0;
+  envs::Observation last_obs_;  // the learner thread's view of the newest state
+  bool last_valid_ = false;
 };
 
 }  // namespace vrl::net

@@ -143,6 +143,25 @@ TEST(RemoteEnv, RobotRefusesASetPointOutsideItsWorkspace) {
   EXPECT_EQ(settled_state(robot, "active"), "active");
 }
 
+TEST(RemoteEnv, RealtimeSetPointsDoNotWaitForASlowLearner) {
+  auto c = virtual_config(1, {"net.clock=\"realtime\"", "net.max_overruns=1000", "net.max_data_age_s=1"});
+  Nodes nodes(c.net);
+  RemoteEnv env(c, nodes.options());
+  core::Rng rng(1);
+  env.reset(rng);
+  ASSERT_EQ(env.step(0.0, rng).status, envs::StepStatus::kRunning);
+  // a learning update of 70 ms: the control thread keeps its 20 ms periods meanwhile
+  const auto before = env.timing().periods();
+  std::this_thread::sleep_for(std::chrono::milliseconds(70));
+  const auto during = env.timing().periods() - before;
+  env.step(0.0, rng);
+  env.stop_all("test done");
+  EXPECT_GE(during, 2u);
+  EXPECT_GE(env.late_decisions(), 1u);
+  EXPECT_GE(env.timing().records().size(), 10u);
+  for (const auto& t : env.timing().records()) EXPECT_GE(t.wake_late_s, -1e-3);
+}
+
 TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
   EventLog log("robot");
   log.set_echo(false);
