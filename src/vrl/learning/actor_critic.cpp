@@ -161,6 +161,18 @@ bool ActorCritic::try_add_unit(const State& centre) {
   return true;
 }
 
+bool ActorCritic::allocate_at_previous(double delta, double actor_scale_prev) {
+  if (std::abs(delta) <= params_.e_max || max_a_prev_ >= params_.a_min || !try_add_unit(s_prev_)) {
+    return false;
+  }
+  // the new unit's normalized activation at s_{n-1}: a = 1 against the others' sum
+  const int k = model_.size() - 1;
+  const double bk = 1.0 / (1.0 + a_sum_prev_);
+  e_c_[k] = apply_rule(0.0, bk, 1.0);
+  e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
+  return true;
+}
+
 Decision ActorCritic::decide(const State& s, double reward, core::Rng& rng) {
   for (double x : s) VRL_CHECK(std::isfinite(x));
   Decision d;
@@ -174,12 +186,7 @@ Decision ActorCritic::decide(const State& s, double reward, core::Rng& rng) {
     d.td_error = delta;
     if (timing_ == TraceTiming::kPrevious) {
       // the error corrects s_{n-1}: a new unit goes there, credited like a trace at s_{n-1}
-      if (std::abs(delta) > params_.e_max && max_a_prev_ < params_.a_min && try_add_unit(s_prev_)) {
-        const int k = model_.size() - 1;
-        // its normalized activation at s_{n-1}: a = 1 against the others' sum
-        const double bk = 1.0 / (1.0 + a_sum_prev_);
-        e_c_[k] = apply_rule(0.0, bk, 1.0);
-        e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
+      if (allocate_at_previous(delta, actor_scale_prev)) {
         eval = model_.basis.evaluate(s, b);
         d.added_unit = true;
       }
@@ -228,12 +235,7 @@ void ActorCritic::end_failure(double reward, const State& failing_state) {
   const double delta = target - v_prev_;
   const double actor_scale_prev = actor_trace_ == ActorTrace::kNoise ? noise_prev_ : 1.0;
   if (timing_ == TraceTiming::kPrevious) {
-    if (std::abs(delta) > params_.e_max && max_a_prev_ < params_.a_min && try_add_unit(s_prev_)) {
-      const int k = model_.size() - 1;
-      const double bk = 1.0 / (1.0 + a_sum_prev_);
-      e_c_[k] = apply_rule(0.0, bk, 1.0);
-      e_a_[k] = apply_rule(0.0, bk, actor_scale_prev);
-    }
+    allocate_at_previous(delta, actor_scale_prev);
   } else {
     // as printed: the error of t_n allocates at s(t_n), the failing state, which then enters
     // the traces before the error is applied

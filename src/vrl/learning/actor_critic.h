@@ -104,6 +104,9 @@ class ActorCritic {
   void accumulate_traces(const double* b, double actor_scale, int begin);
   void learn(double delta);
   bool try_add_unit(const State& centre);
+  // the "previous" timing's allocation: a unit at s_{n-1}, its traces seeded as if it had been
+  // there when s_{n-1} was visited
+  bool allocate_at_previous(double delta, double actor_scale_prev);
 
   LearnerParams params_;
   TraceTiming timing_;
