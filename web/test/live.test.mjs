@@ -74,7 +74,11 @@ try {
     first.trials_plotted, { timeout: 30000 });
   const later = await panel();
   t.check(later.trials_plotted > first.trials_plotted, `the hold-time curve grows (${first.trials_plotted} -> ${later.trials_plotted} trials)`);
-  t.check(later.hand_points > 10, `the hand chart has points (${later.hand_points})`);
+  // a trial that just ended resets the hand chart, so wait (bounded) for the next one to fill it
+  const handFilled = await page.waitForFunction(() => Object.values(window.vrlView.panels)[0].hand_points > 10,
+    null, { timeout: 10000 }).then(() => true, () => false);
+  const hand = await panel();
+  t.check(handFilled, `the hand chart has points (${hand.hand_points})`);
   t.check((await page.locator('.uplot').count()) === 3, 'three charts are drawn');
   const text = await page.locator('body').innerText();
   for (const label of ['hold time per trial', 'commanded', 'measured', 'trial', 'units', 'σ', 'TD error']) {
