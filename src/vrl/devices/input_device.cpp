@@ -12,8 +12,9 @@
 namespace vrl::devices {
 namespace {
 
-// tolerance for comparing simulated times that were built by summing physics steps
 constexpr double kTimeEps = 1e-9;
+
+// tolerance for comparing simulated times that were built by summing physics steps
 
 std::size_t haptic_capacity(const HapticParams& p) {
   // readings still in flight (latency) plus 0.1 s of lag between sample() and latest()
@@ -47,14 +48,14 @@ void validate(const HapticParams& p) {
 
 SimHapticDevice::SimHapticDevice(const HapticParams& params)
     : params_((validate(params), params)),
-      period_s_(1.0 / params.rate_hz),
+      clock_(params.rate_hz),
       buffer_(haptic_capacity(params)) {}
 
 void SimHapticDevice::configure() {
   if (!life_.configure()) return;
   buffer_.clear();
   seq_ = 0;
-  started_ = false;
+  clock_.restart();
   force_ = {};
   force_clamped_ = false;
 }
@@ -64,7 +65,7 @@ void SimHapticDevice::activate() {
   if (!life_.activate() || was_active) return;
   // a new activation may follow a reset of simulated time: restart the schedule
   buffer_.clear();
-  started_ = false;
+  clock_.restart();
 }
 
 void SimHapticDevice::deactivate() { life_.deactivate(); }
@@ -77,23 +78,17 @@ void SimHapticDevice::sample(double t_s, double true_x_m, double true_y_m, doubl
     life_.fault("sample(): time or true position is not finite");
     return;
   }
-  if (started_ && t_s < last_t_s_ - kTimeEps) {
+  const auto tick = clock_.tick(t_s);
+  if (tick == SampleClock::Tick::kBackwards) {
     char msg[LifecycleState::kMaxMessage];
     const auto r = fmt::format_to_n(msg, sizeof msg,
                                     "sample(): time went backwards ({} s after {} s); "
                                     "deactivate and activate after resetting time",
-                                    t_s, last_t_s_);
+                                    t_s, clock_.last_s());
     life_.fault({msg, std::min(r.size, sizeof msg)});
     return;
   }
-  last_t_s_ = t_s;
-  if (!started_) {
-    started_ = true;
-    t0_s_ = t_s;
-    next_k_ = 0;
-  }
-  // due when the next scheduled sample time has been reached
-  if (t_s + kTimeEps < t0_s_ + static_cast<double>(next_k_) * period_s_) return;
+  if (tick == SampleClock::Tick::kWait) return;
 
   const double res = params_.resolution_m;
   auto measure = [&](double truth) {
@@ -109,9 +104,7 @@ void SimHapticDevice::sample(double t_s, double true_x_m, double true_y_m, doubl
   r.valid = true;
   buffer_.push(r);
 
-  // skip every slot up to now: a physics step longer than the period gives one reading per step
-  const double k_now = std::floor((t_s + kTimeEps - t0_s_) / period_s_);
-  next_k_ = static_cast<std::uint64_t>(k_now) + 1;
+  clock_.taken(t_s);
 }
 
 DeviceReading SimHapticDevice::latest(double now_s) const {

@@ -11,6 +11,7 @@
 #include "vrl/core/rng.h"
 #include "vrl/devices/lifecycle.h"
 #include "vrl/devices/ring_buffer.h"
+#include "vrl/devices/sample_clock.h"
 
 namespace vrl::devices {
 
@@ -111,15 +112,11 @@ class SimHapticDevice final : public InputDevice {
 
  private:
   HapticParams params_;
-  double period_s_;
+  SampleClock clock_;
   mutable LifecycleState life_;
   RingBuffer<DeviceReading> buffer_;
   std::uint64_t seq_ = 0;
   // sample schedule: t0 + k * period, restarted at each activation
-  bool started_ = false;
-  double t0_s_ = 0.0;
-  std::uint64_t next_k_ = 0;
-  double last_t_s_ = 0.0;
   std::array<double, 3> force_{};
   bool force_clamped_ = false;
 };

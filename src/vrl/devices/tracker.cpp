@@ -13,6 +13,7 @@ namespace {
 
 constexpr double kTimeEps = 1e-9;
 
+
 std::size_t tracker_capacity(const TrackerParams& p) {
   // frames in flight (latency) plus 0.5 s of frames the caller has not polled yet
   return static_cast<std::size_t>(std::ceil((p.latency_s + 0.5) * p.rate_hz)) + 4;
@@ -35,7 +36,7 @@ void validate(const TrackerParams& p) {
 
 SimTracker::SimTracker(const TrackerParams& params)
     : params_((validate(params), params)),
-      period_s_(1.0 / params.rate_hz),
+      clock_(params.rate_hz),
       fifo_(tracker_capacity(params)) {}
 
 void SimTracker::configure() {
@@ -43,7 +44,7 @@ void SimTracker::configure() {
   fifo_.clear();
   seq_ = 0;
   overflow_ = 0;
-  started_ = false;
+  clock_.restart();
 }
 
 void SimTracker::activate() {
@@ -51,7 +52,7 @@ void SimTracker::activate() {
   if (!life_.activate() || was_active) return;
   // a new activation may follow a reset of simulated time: restart the schedule
   fifo_.clear();
-  started_ = false;
+  clock_.restart();
 }
 
 void SimTracker::deactivate() { life_.deactivate(); }
@@ -66,22 +67,17 @@ void SimTracker::sample(double t_s, const std::array<std::array<double, 3>, 2>& 
     life_.fault("sample(): time or true marker position is not finite");
     return;
   }
-  if (started_ && t_s < last_t_s_ - kTimeEps) {
+  const auto tick = clock_.tick(t_s);
+  if (tick == SampleClock::Tick::kBackwards) {
     char msg[LifecycleState::kMaxMessage];
     const auto r = fmt::format_to_n(msg, sizeof msg,
                                     "sample(): time went backwards ({} s after {} s); "
                                     "deactivate and activate after resetting time",
-                                    t_s, last_t_s_);
+                                    t_s, clock_.last_s());
     life_.fault({msg, std::min(r.size, sizeof msg)});
     return;
   }
-  last_t_s_ = t_s;
-  if (!started_) {
-    started_ = true;
-    t0_s_ = t_s;
-    next_k_ = 0;
-  }
-  if (t_s + kTimeEps < t0_s_ + static_cast<double>(next_k_) * period_s_) return;
+  if (tick == SampleClock::Tick::kWait) return;
 
   TrackerFrame f;
   f.t_s = t_s;
@@ -99,8 +95,7 @@ void SimTracker::sample(double t_s, const std::array<std::array<double, 3>, 2>& 
   }
   if (!fifo_.push(f)) ++overflow_;
 
-  const double k_now = std::floor((t_s + kTimeEps - t0_s_) / period_s_);
-  next_k_ = static_cast<std::uint64_t>(k_now) + 1;
+  clock_.taken(t_s);
 }
 
 bool SimTracker::poll(double now_s, TrackerFrame& out) {

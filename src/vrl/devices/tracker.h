@@ -10,6 +10,7 @@
 #include "vrl/core/rng.h"
 #include "vrl/devices/lifecycle.h"
 #include "vrl/devices/ring_buffer.h"
+#include "vrl/devices/sample_clock.h"
 
 namespace vrl::devices {
 
@@ -111,15 +112,11 @@ class SimTracker final : public MotionTracker {
 
  private:
   TrackerParams params_;
-  double period_s_;
+  SampleClock clock_;
   LifecycleState life_;
   RingBuffer<TrackerFrame> fifo_;
   std::uint64_t seq_ = 0;
   std::uint64_t overflow_ = 0;
-  bool started_ = false;
-  double t0_s_ = 0.0;
-  std::uint64_t next_k_ = 0;
-  double last_t_s_ = 0.0;
 };
 
 }  // namespace vrl::devices
