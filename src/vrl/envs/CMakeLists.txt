@@ -1,4 +1,4 @@
-add_library(vrl_envs sim_env.cpp arm_envs.cpp)
+add_library(vrl_envs sim_env.cpp arm_envs.cpp spaces.cpp)
 add_library(vrl::envs ALIAS vrl_envs)
 target_link_libraries(vrl_envs PUBLIC vrl::core vrl::tasks vrl::robot vrl::devices vrl::physics)
 

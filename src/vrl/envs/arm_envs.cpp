@@ -8,7 +8,6 @@
 #include "vrl/core/units.h"
 
 namespace vrl::envs {
-namespace {
 
 physics::ArmParams arm_params(const HardwareParams& hw, const TimingParams& t, bool with_pole) {
   physics::ArmParams a = hw.arm;
@@ -17,8 +16,6 @@ physics::ArmParams arm_params(const HardwareParams& hw, const TimingParams& t, b
   if (a.model_path.empty()) a.model_path = physics::bundled_model_path(with_pole);
   return a;
 }
-
-}  // namespace
 
 void validate(const HardwareParams& p, const TimingParams& t) {
   validate(t);
@@ -125,76 +122,45 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
 
 VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                        std::uint64_t run_seed)
-    : ArmEnvBase(task, timing, hw, false, run_seed),
-      integrator_(tasks::parse_integrator(task.pendulum.integrator)),
-      device_(hw.device),
-      hand_(hw.hand_estimator),
-      fit_(hw.hand_fit, hw.device.rate_hz),
-      use_fit_(hw.hand_accel == "fit") {}
+    : ArmEnvBase(task, timing, hw, false, run_seed), device_(hw.device), space_(task, timing, hw) {}
 
 void VirtualEnv::begin(double theta0_rad, core::Rng&) {
-  pendulum_ = {theta0_rad, 0.0};
   // a trial restarts simulated time, so the device restarts its schedule
   device_.deactivate();
   device_.configure();
   device_.activate();
-  hand_.reset();
-  fit_.reset();
-  v_prev_ = 0.0;
+  space_.begin(theta0_rad);
 }
 
 void VirtualEnv::sense(double t_s, core::Rng& rng) {
   device_.sample(t_s, world_.hand_x_m(), 0.0, world_.hand_z_m(), rng);
-  fit_.update(device_.latest(t_s));
+  space_.on_reading(device_.latest(t_s));
 }
 
 bool VirtualEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
-  const auto reading = device_.latest(t_s);
-  hand_.update(t_s, reading);
-  const auto e = hand_.estimate(t_s);
-  double x = e.x_m, v = e.x_dot_m_s, a = e.x_ddot_m_s2;
-  if (use_fit_) {
-    // the velocity change of the 1 kHz fit over this period: about 5 ms behind the hand
-    const auto f = fit_.estimate(t_s);
-    if (!f.valid) return false;
-    x = f.x_m;
-    v = f.x_dot_m_s;
-    a = (v - v_prev_) / timing_.control_dt_s;
-    v_prev_ = v;
-  } else if (!e.valid) {
-    return false;
-  }
-  // virtual space: eq. (1) driven by the measured hand; t = 0 is the trial's first state
-  if (t_s > 0.0) pendulum_ = tasks::step(task_.pendulum, integrator_, pendulum_, a);
-  obs = {pendulum_.theta_rad, pendulum_.theta_dot_rad_s, x, v};
-  x_measured_m = x;
-  return true;
+  return space_.measure(t_s, device_.latest(t_s), obs, x_measured_m);
 }
 
 RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                  std::uint64_t run_seed)
-    : ArmEnvBase(task, timing, hw, true, run_seed), tracker_(hw.tracker), estimator_(hw.pendulum_estimator) {}
+    : ArmEnvBase(task, timing, hw, true, run_seed), tracker_(hw.tracker), space_(hw.pendulum_estimator) {}
 
 void RealEnv::begin(double, core::Rng&) {
   tracker_.deactivate();
   tracker_.configure();
   tracker_.activate();
-  estimator_.reset();
+  space_.begin();
 }
 
 void RealEnv::sense(double t_s, core::Rng& rng) {
   const auto hand = world_.marker_position(physics::Marker::kHand);
   const auto tip = world_.marker_position(physics::Marker::kPoleTip);
   tracker_.sample(t_s, {hand, tip}, rng);
-  while (tracker_.poll(t_s, frame_)) estimator_.update(frame_);
+  while (tracker_.poll(t_s, frame_)) space_.on_frame(frame_);
 }
 
 bool RealEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
-  const auto e = estimator_.estimate(t_s);
-  if (!e.valid) return false;
-  obs = {e.theta_rad, e.theta_dot_rad_s, e.x_m, e.x_dot_m_s};
-  x_measured_m = e.x_m;
-  return true;
+  return space_.measure(t_s, obs, x_measured_m);
 }
 
 }  // namespace vrl::envs

@@ -11,6 +11,7 @@
 #include "vrl/devices/tracker.h"
 #include "vrl/envs/env.h"
 #include "vrl/envs/sim_env.h"
+#include "vrl/envs/spaces.h"
 #include "vrl/physics/arm_world.h"
 
 namespace vrl::envs {
@@ -33,6 +34,10 @@ std::uint64_t sensor_seed(std::uint64_t run_seed);
 
 void validate(const HardwareParams& p, const TimingParams& t);
 
+/// The arm's parameters as an environment builds its world: the physics step of `t`, the pole
+/// on or off, the bundled model when none is named. The robot node builds the same world.
+physics::ArmParams arm_params(const HardwareParams& hw, const TimingParams& t, bool with_pole);
+
 /// Common loop of the two compositions: plan, command, advance the physics, measure.
 class ArmEnvBase : public Env {
  public:
@@ -40,8 +45,7 @@ class ArmEnvBase : public Env {
   StepResult step(double u_m, core::Rng& rng) override;
   int control_steps_per_decision() const override { return steps_per_decision_; }
   double control_dt_s() const override { return timing_.control_dt_s; }
-  /// Why the last step ended with kFault.
-  const std::string& fault() const { return fault_; }
+  std::string_view fault() const override { return fault_; }
 
  protected:
   ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
@@ -81,13 +85,8 @@ class VirtualEnv final : public ArmEnvBase {
   void sense(double t_s, core::Rng& rng) override;
   bool measure(double t_s, Observation& obs, double& x_measured_m) override;
 
-  tasks::AngleIntegrator integrator_;
   devices::SimHapticDevice device_;
-  devices::HandEstimator hand_;
-  devices::HandFitEstimator fit_;
-  bool use_fit_;
-  double v_prev_ = 0.0;
-  tasks::PendulumState pendulum_;
+  VirtualSpace space_;
 };
 
 class RealEnv final : public ArmEnvBase {
@@ -104,7 +103,7 @@ class RealEnv final : public ArmEnvBase {
   bool measure(double t_s, Observation& obs, double& x_measured_m) override;
 
   devices::SimTracker tracker_;
-  devices::PendulumEstimator estimator_;
+  RealSpace space_;
   devices::TrackerFrame frame_;
 };
 

@@ -67,6 +67,8 @@ class Env {
   virtual StepResult step(double u_m, core::Rng& rng) = 0;
   virtual int control_steps_per_decision() const = 0;
   virtual double control_dt_s() const = 0;
+  /// Why the last step() ended with kFault (a sensor, the arm or a link); empty otherwise.
+  virtual std::string_view fault() const = 0;
   void set_observer(ControlObserver* observer) { observer_ = observer; }
 
  protected:

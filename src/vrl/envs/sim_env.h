@@ -40,6 +40,8 @@ class SimEnv final : public Env {
   StepResult step(double u_m, core::Rng& rng) override;
   int control_steps_per_decision() const override { return steps_per_decision_; }
   double control_dt_s() const override { return timing_.control_dt_s; }
+  /// The ideal robot and eq. (1) have no sensors to fail.
+  std::string_view fault() const override { return {}; }
 
  private:
   Observation observe() const;

@@ -69,8 +69,8 @@ class TraceRecorder final : public envs::ControlObserver {
 constexpr int kMaxFaultsInARow = 10;
 
 std::string fault_reason(const envs::Env& env) {
-  if (const auto* a = dynamic_cast<const envs::ArmEnvBase*>(&env)) return a->fault();
-  return "the environment reported a fault";
+  const auto why = env.fault();
+  return why.empty() ? std::string("the environment reported a fault") : std::string(why);
 }
 
 learning::State to_state(const envs::Observation& o) {

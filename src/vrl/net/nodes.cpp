@@ -169,11 +169,7 @@ RobotNode::~RobotNode() = default;
 std::string RobotNode::open(const pb::Hello& hello) {
   try {
     cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
-    physics::ArmParams a = cfg_.hardware.arm;
-    a.timestep_s = cfg_.timing.physics_dt_s;
-    a.pole.enabled = false;
-    if (a.model_path.empty()) a.model_path = physics::bundled_model_path(false);
-    world_ = std::make_unique<physics::ArmWorld>(a);
+    world_ = std::make_unique<physics::ArmWorld>(envs::arm_params(cfg_.hardware, cfg_.timing, false));
   } catch (const core::InputError& e) {
     world_.reset();
     return std::string("robot cannot start the run: ") + e.what();
@@ -379,13 +375,10 @@ void DeviceNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope&
 
 std::string VirtualNode::open(const pb::Hello& hello) {
   try {
-    cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
-    integrator_ = tasks::parse_integrator(cfg_.task.pendulum.integrator);
-    hand_ = std::make_unique<devices::HandEstimator>(cfg_.hardware.hand_estimator);
-    fit_ = std::make_unique<devices::HandFitEstimator>(cfg_.hardware.hand_fit, cfg_.hardware.device.rate_hz);
-    use_fit_ = cfg_.hardware.hand_accel == "fit";
+    const auto cfg = config_from_toml(hello.config_toml(), "the learner's config");
+    space_ = std::make_unique<envs::VirtualSpace>(cfg.task, cfg.timing, cfg.hardware);
   } catch (const core::InputError& e) {
-    hand_.reset();
+    space_.reset();
     return std::string("virtual space cannot start the run: ") + e.what();
   }
   stopped_ = false;
@@ -395,7 +388,7 @@ std::string VirtualNode::open(const pb::Hello& hello) {
 
 std::string_view VirtualNode::state() const {
   if (stopped_) return "stopped";
-  if (hand_ == nullptr) return "idle";
+  if (space_ == nullptr) return "idle";
   return in_trial_ ? "running" : "ready";
 }
 
@@ -406,7 +399,7 @@ void VirtualNode::stop(std::string_view reason) {
 }
 
 void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope& reply) {
-  if (hand_ == nullptr) {
+  if (space_ == nullptr) {
     set_refused(reply, "virtual: no run configured");
     return;
   }
@@ -415,10 +408,7 @@ void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope
     return;
   }
   if (req.has_trial_start()) {
-    pendulum_ = {req.trial_start().theta0_rad(), 0.0};
-    hand_->reset();
-    fit_->reset();
-    v_prev_ = 0.0;
+    space_->begin(req.trial_start().theta0_rad());
     in_trial_ = true;
     set_ack(reply, state());
     return;
@@ -431,37 +421,22 @@ void VirtualNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope
   const auto& r = in.reading();
   // the readings at the device's rate first, as the embedded environment feeds them
   for (int i = 0; i < r.stream_t_capture_s_size(); ++i) {
-    fit_->update({r.stream_t_capture_s(i), r.stream_seq(i), r.stream_x_m(i), 0.0, 0.0, r.stream_valid(i)});
+    space_->on_reading({r.stream_t_capture_s(i), r.stream_seq(i), r.stream_x_m(i), 0.0, 0.0, r.stream_valid(i)});
   }
-  devices::DeviceReading reading{r.t_capture_s(), r.reading_seq(), r.x_m(), r.y_m(), r.z_m(), r.valid()};
-  const double t = in.t_s();
-  hand_->update(t, reading);
-  const auto e = hand_->estimate(t);
-  double x = e.x_m, v = e.x_dot_m_s, a = e.x_ddot_m_s2;
-  bool valid = e.valid;
-  if (use_fit_) {
-    // the velocity change of the fit over this period
-    const auto f = fit_->estimate(t);
-    valid = f.valid;
-    if (valid) {
-      x = f.x_m;
-      v = f.x_dot_m_s;
-      a = (v - v_prev_) / cfg_.timing.control_dt_s;
-      v_prev_ = v;
-    }
-  }
+  const devices::DeviceReading reading{r.t_capture_s(), r.reading_seq(), r.x_m(), r.y_m(), r.z_m(), r.valid()};
+  envs::Observation obs;
+  double x_measured = 0.0;
+  const bool valid = space_->measure(in.t_s(), reading, obs, x_measured);
   auto* out = reply.mutable_virtual_state();
   out->set_period(in.period());
-  out->set_t_s(t);
+  out->set_t_s(in.t_s());
   out->set_valid(valid);
   if (valid) {
-    // eq. (1) driven by the measured hand; t = 0 is the trial's first state
-    if (t > 0.0) pendulum_ = tasks::step(cfg_.task.pendulum, integrator_, pendulum_, a);
-    out->set_x_m(x);
-    out->set_x_dot_m_s(v);
+    out->set_x_m(obs.x_m);
+    out->set_x_dot_m_s(obs.x_dot_m_s);
   }
-  out->set_theta_rad(pendulum_.theta_rad);
-  out->set_theta_dot_rad_s(pendulum_.theta_dot_rad_s);
+  out->set_theta_rad(space_->pendulum().theta_rad);
+  out->set_theta_dot_rad_s(space_->pendulum().theta_dot_rad_s);
 }
 
 // ---------------------------------------------------------------------------------------

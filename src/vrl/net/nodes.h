@@ -17,6 +17,7 @@
 #include "vrl/core/rng.h"
 #include "vrl/devices/estimator.h"
 #include "vrl/devices/input_device.h"
+#include "vrl/envs/spaces.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/protocol.h"
 #include "vrl/net/transport.h"
@@ -152,10 +153,9 @@ class DeviceNode final : public NodeLogic {
   bool stopped_ = false;
 };
 
-/// The virtual-space node: exactly as envs::VirtualEnv, the hand's x, x_dot and the x_ddot that
-/// drives eq. (1) come from the device readings: with hardware.hand_accel = "fit" from a line
-/// fit over the readings at the device's rate (DeviceReading.stream_*), with "difference" from
-/// the 20 ms hand estimator.
+/// The virtual-space node: envs::VirtualSpace, the same class as in envs::VirtualEnv, fed with
+/// the device readings it is sent (DeviceReading.stream_* at the device's rate, and the newest
+/// reading at the period's end).
 class VirtualNode final : public NodeLogic {
  public:
   explicit VirtualNode(EventLog& log) : log_(log) {}
@@ -167,13 +167,7 @@ class VirtualNode final : public NodeLogic {
 
  private:
   EventLog& log_;
-  experiment::Config cfg_;
-  tasks::AngleIntegrator integrator_ = tasks::AngleIntegrator::kSemiImplicit;
-  std::unique_ptr<devices::HandEstimator> hand_;
-  std::unique_ptr<devices::HandFitEstimator> fit_;
-  bool use_fit_ = true;
-  double v_prev_ = 0.0;
-  tasks::PendulumState pendulum_;
+  std::unique_ptr<envs::VirtualSpace> space_;
   bool stopped_ = false;
   bool in_trial_ = false;
 };

@@ -72,8 +72,7 @@ class RemoteEnv final : public envs::Env {
   int control_steps_per_decision() const override { return steps_per_decision_; }
   double control_dt_s() const override { return c_.timing.control_dt_s; }
 
-  /// Why the last step ended with kFault.
-  const std::string& fault() const { return fault_; }
+  std::string_view fault() const override { return fault_; }
   /// True when a lost node did not return within net.resume_timeout_s: the run cannot go on.
   bool gave_up() const { return gave_up_; }
   /// Sends Stop to every node with an open session.
