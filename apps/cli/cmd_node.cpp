@@ -1,6 +1,7 @@
 // vrl node ROLE: one part of the networked set (docs/protocol.md) as its own process.
-//   robot, device, virtual: serve requests until SIGINT/SIGTERM;
-//   learner: runs the learning over the three, writing the same run files as vrl learn.
+//   robot, device, virtual, tracker: serve requests until SIGINT/SIGTERM;
+//   learner: runs the learning over them (virtual: robot, device, virtual; real: robot,
+//   tracker), writing the same run files as vrl learn.
 // A node announces itself on stdout with "vrl-node: ready ROLE ENDPOINT" and every change of
 // state with "vrl-node: state ROLE STATE", which is what vrl up reads.
 
@@ -34,7 +35,7 @@ struct NodeArgs {
   std::string key, allow, server_key;
   std::string log;
   // learner
-  std::string robot, device, virt;
+  std::string robot, device, virt, tracker;
   std::string env;
   std::int64_t seed = -1;
   int max_trials = 0;
@@ -64,7 +65,7 @@ int run_server(const NodeArgs& a, net::pb::Role role) {
   net::EventLog log(a.role);
   if (!a.log.empty()) log.open(a.log);
   auto node = net::make_node(role, c.net, log);
-  const int offset = role == net::pb::ROBOT ? 0 : (role == net::pb::DEVICE ? 1 : 2);
+  const int offset = net::port_offset(role);
   const int port = a.port >= 0 ? a.port : (c.net.base_port == 0 ? 0 : c.net.base_port + offset);
   net::Server server(ctx, c.net.bind_host, port, net::ServerSecurity{a.key, a.allow},
                      static_cast<std::size_t>(c.net.max_message_bytes));
@@ -97,20 +98,21 @@ class LearnerStatus final : public experiment::RunObserver {
 
 int run_learner(const NodeArgs& a) {
   auto c = node_config(a);
-  if (c.run.env != "virtual") {
-    throw core::InputError("vrl node learner: only the virtual environment runs across processes (run.env is \"" +
-                           c.run.env + "\"); pass --env virtual");
+  if (c.run.env != "virtual" && c.run.env != "real") {
+    throw core::InputError("vrl node learner: only the virtual and real environments run across processes (run.env is \"" +
+                           c.run.env + "\"); pass --env virtual or --env real");
   }
   if (a.out.empty()) throw core::InputError("vrl node learner: --out is required");
   std::filesystem::create_directories(a.out);
   net::EventLog log("learner");
   log.open((std::filesystem::path(a.out) / "events.log").string());
-  // by default the nodes listen on this host at base, base + 1, base + 2
-  const auto at = [&](const std::string& ep, int offset) {
-    return !ep.empty() ? ep : fmt::format("tcp://127.0.0.1:{}", c.net.base_port + offset);
+  // by default the nodes listen on this host at base + their offset
+  const auto at = [&](const std::string& ep, net::pb::Role role) {
+    return !ep.empty() ? ep : fmt::format("tcp://127.0.0.1:{}", c.net.base_port + net::port_offset(role));
   };
   net::RemoteOptions ro;
-  ro.endpoints = {at(a.robot, 0), at(a.device, 1), at(a.virt, 2)};
+  ro.endpoints = {at(a.robot, net::pb::ROBOT), at(a.device, net::pb::DEVICE), at(a.virt, net::pb::VIRTUAL),
+                  at(a.tracker, net::pb::TRACKER)};
   ro.security = {a.key, a.server_key};
   ro.stop = &g_stop;
   ro.log = &log;
@@ -132,7 +134,8 @@ int run_learner(const NodeArgs& a) {
     if (env.gave_up()) gave_up = env.fault();
     for (const auto& l : env.link_stats()) {
       links.push_back({{"role", l.role}, {"requests", l.requests}, {"timeouts", l.timeouts},
-                       {"rejected_replies", l.rejected_replies}, {"sessions", l.sessions}});
+                       {"rejected_replies", l.rejected_replies}, {"sessions", l.sessions},
+                       {"rejected_frames", l.rejected_frames}});
     }
     if (c.net.clock == "realtime") {
       std::vector<double> late, cycle, lat;
@@ -174,8 +177,8 @@ int run_learner(const NodeArgs& a) {
 int run_node(const NodeArgs& a) {
   if (a.role == "learner") return run_learner(a);
   const auto role = net::role_from_name(a.role);
-  if (role != net::pb::ROBOT && role != net::pb::DEVICE && role != net::pb::VIRTUAL) {
-    throw core::InputError("vrl node: unknown role '" + a.role + "' (robot, device, virtual or learner)");
+  if (role != net::pb::ROBOT && role != net::pb::DEVICE && role != net::pb::VIRTUAL && role != net::pb::TRACKER) {
+    throw core::InputError("vrl node: unknown role '" + a.role + "' (robot, device, virtual, tracker or learner)");
   }
   return run_server(a, role);
 }
@@ -184,8 +187,8 @@ int run_node(const NodeArgs& a) {
 
 void add_node_command(CLI::App& app, std::vector<Command>& out) {
   auto a = std::make_shared<NodeArgs>();
-  auto* cmd = app.add_subcommand("node", "run one networked node: robot, device, virtual or learner");
-  cmd->add_option("role", a->role, "robot | device | virtual | learner")->required();
+  auto* cmd = app.add_subcommand("node", "run one networked node: robot, device, virtual, tracker or learner");
+  cmd->add_option("role", a->role, "robot | device | virtual | tracker | learner")->required();
   cmd->add_option("--config", a->config, "TOML config file (default: built-in paper settings)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
@@ -198,7 +201,8 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--robot", a->robot, "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810");
   cmd->add_option("--device", a->device, "learner: the device node's endpoint");
   cmd->add_option("--virtual", a->virt, "learner: the virtual-space node's endpoint");
-  cmd->add_option("--env", a->env, "learner: environment (virtual)");
+  cmd->add_option("--tracker", a->tracker, "learner: the tracker node's endpoint (--env real)");
+  cmd->add_option("--env", a->env, "learner: environment (virtual or real)");
   cmd->add_option("--seed", a->seed, "learner: random seed");
   cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
   cmd->add_option("--out", a->out, "learner: output folder");

@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <chrono>
 #include <climits>
 #include <cstdio>
@@ -189,10 +191,14 @@ int run_up(const UpArgs& a) {
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto config = experiment::load_config(a.config, overrides);
   net::validate(config.net);
-  if (config.run.env != "virtual") {
-    throw core::InputError("vrl up: only --env virtual runs across processes in this version (got '" +
+  if (config.run.env != "virtual" && config.run.env != "real") {
+    throw core::InputError("vrl up: only --env virtual and --env real run across processes (got '" +
                            config.run.env + "')");
   }
+  // the nodes of the stage: virtual space is driven by the device, the real pole is tracked
+  const std::vector<std::string> roles = config.run.env == "virtual"
+                                             ? std::vector<std::string>{"robot", "device", "virtual"}
+                                             : std::vector<std::string>{"robot", "tracker"};
   const std::string exe = self_exe();
   // where the nodes' logs (and keys) go
   const fs::path dir = a.out.empty() ? fs::temp_directory_path() / fmt::format("vrl-up-{}", getpid()) : fs::path(a.out);
@@ -202,8 +208,9 @@ int run_up(const UpArgs& a) {
     const auto eq = e.find('=');
     if (eq == std::string::npos) throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
     const auto role = e.substr(0, eq);
-    if (role != "robot" && role != "device" && role != "virtual") {
-      throw core::InputError("--external '" + e + "': the role must be robot, device or virtual");
+    if (std::find(roles.begin(), roles.end(), role) == roles.end()) {
+      throw core::InputError("--external '" + e + "': the role must be one of the " + config.run.env +
+                             " stage's nodes (" + fmt::format("{}", fmt::join(roles, ", ")) + ")");
     }
     external[role] = e.substr(eq + 1);
   }
@@ -224,7 +231,7 @@ int run_up(const UpArgs& a) {
 
   Display display(a.quiet);
   std::vector<std::unique_ptr<Child>> nodes;
-  for (const std::string role : {"robot", "device", "virtual"}) {
+  for (const std::string& role : roles) {
     auto c = std::make_unique<Child>();
     c->role = role;
     if (external.count(role) != 0) {
@@ -279,8 +286,11 @@ int run_up(const UpArgs& a) {
   if (!a.out.empty()) {
     learner = std::make_unique<Child>();
     learner->role = "learner";
-    learner->args = {"node", "learner", "--out", a.out, "--robot", nodes[0]->endpoint, "--device",
-                     nodes[1]->endpoint, "--virtual", nodes[2]->endpoint};
+    learner->args = {"node", "learner", "--out", a.out};
+    for (const auto& n : nodes) {
+      learner->args.push_back("--" + n->role);
+      learner->args.push_back(n->endpoint);
+    }
     learner->args.insert(learner->args.end(), common.begin(), common.end());
     learner->args.insert(learner->args.end(), client_keys.begin(), client_keys.end());
     spawn(*learner, exe, (dir / "logs" / "learner.log").string());
@@ -365,7 +375,7 @@ int run_up(const UpArgs& a) {
 void add_up_command(CLI::App& app, std::vector<Command>& out) {
   auto a = std::make_shared<UpArgs>();
   auto* cmd = app.add_subcommand("up", "start a local set of nodes (and, with --out, a learning run across them)");
-  cmd->add_option("--env", a->env, "environment (virtual)");
+  cmd->add_option("--env", a->env, "environment: virtual (robot, device, virtual) or real (robot, tracker)");
   cmd->add_option("--seed", a->seed, "random seed (default: the config's run.seed)");
   cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");

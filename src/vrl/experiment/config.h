@@ -36,7 +36,7 @@ struct RunParams {
 struct NetParams {
   std::string clock = "lockstep";       ///< "lockstep" (simulated time) or "realtime" (20 ms wall clock)
   std::string bind_host = "127.0.0.1";  ///< where nodes listen; any other address requires CURVE
-  int base_port = 47810;                ///< robot, device, virtual listen on base, base + 1, base + 2
+  int base_port = 47810;                ///< robot, device, virtual, tracker listen on base + 0, 1, 2, 3
   double heartbeat_s = 0.1;             ///< a quiet link sends a heartbeat this often
   double reply_timeout_s = 1.0;         ///< a node that does not answer this long is silent
   double resume_timeout_s = 10.0;       ///< how long a run waits for a silent node to return
@@ -131,7 +131,7 @@ void visit(V& v, C& c) {
   auto& n = c.net;
   v("net.clock", n.clock, "lockstep | realtime");
   v("net.bind_host", n.bind_host, "address nodes listen on; non-loopback requires CURVE");
-  v("net.base_port", n.base_port, "robot, device, virtual on base, +1, +2; 0 = ephemeral");
+  v("net.base_port", n.base_port, "robot, device, virtual, tracker on base, +1, +2, +3; 0 = ephemeral");
   v("net.heartbeat_s", n.heartbeat_s, "s");
   v("net.reply_timeout_s", n.reply_timeout_s, "s");
   v("net.resume_timeout_s", n.resume_timeout_s, "s");

@@ -9,10 +9,11 @@ std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams&
     case pb::ROBOT: return std::make_unique<RobotNode>(local, log);
     case pb::DEVICE: return std::make_unique<DeviceNode>(log);
     case pb::VIRTUAL: return std::make_unique<VirtualNode>(log);
+    case pb::TRACKER: return std::make_unique<TrackerNode>(log);
     default: break;
   }
   throw core::InputError("no node plays the role '" + std::string(role_name(role)) +
-                         "' in this build (robot, device, virtual)");
+                         "' in this build (robot, device, virtual, tracker)");
 }
 
 NodeThread::NodeThread(pb::Role role, const experiment::NetParams& local, const ServerSecurity& sec, int port,

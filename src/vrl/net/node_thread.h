@@ -14,7 +14,7 @@
 
 namespace vrl::net {
 
-/// Builds the node for `role` (robot, device or virtual). Throws core::InputError for
+/// Builds the node for `role` (robot, device, virtual or tracker). Throws core::InputError for
 /// another role.
 std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log);
 

@@ -18,7 +18,7 @@ void validate(const experiment::NetParams& n) {
     throw core::InputError("config: net.clock must be \"lockstep\" or \"realtime\" (got \"" + n.clock + "\")");
   }
   if (n.bind_host.empty()) throw core::InputError("config: net.bind_host must not be empty");
-  core::require(n.base_port >= 0 && n.base_port <= 65533, "net.base_port", "in [0, 65533]", n.base_port);
+  core::require(n.base_port >= 0 && n.base_port <= 65532, "net.base_port", "in [0, 65532]", n.base_port);
   core::require(n.heartbeat_s > 0.0 && n.heartbeat_s <= 10.0, "net.heartbeat_s", "in (0, 10]", n.heartbeat_s);
   core::require(n.reply_timeout_s > 0.0 && n.reply_timeout_s <= 60.0, "net.reply_timeout_s", "in (0, 60]",
                 n.reply_timeout_s);
@@ -32,6 +32,18 @@ void validate(const experiment::NetParams& n) {
   core::require(n.max_overruns >= 1, "net.max_overruns", ">= 1", n.max_overruns);
   core::require(n.max_message_bytes >= 1024 && n.max_message_bytes <= (1 << 24), "net.max_message_bytes",
                 "in [1024, 16777216]", n.max_message_bytes);
+}
+
+int port_offset(pb::Role role) {
+  switch (role) {
+    case pb::ROBOT: return 0;
+    case pb::DEVICE: return 1;
+    case pb::VIRTUAL: return 2;
+    case pb::TRACKER: return 3;
+    default: break;
+  }
+  VRL_CHECK(false && "no node listens in this role");
+  return 0;
 }
 
 experiment::Config config_from_toml(const std::string& text, const std::string& source) {
@@ -169,7 +181,9 @@ RobotNode::~RobotNode() = default;
 std::string RobotNode::open(const pb::Hello& hello) {
   try {
     cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
-    world_ = std::make_unique<physics::ArmWorld>(envs::arm_params(cfg_.hardware, cfg_.timing, false));
+    // the real stage's arm carries the pole, as the embedded RealEnv's does
+    with_pole_ = cfg_.run.env == "real";
+    world_ = std::make_unique<physics::ArmWorld>(envs::arm_params(cfg_.hardware, cfg_.timing, with_pole_));
   } catch (const core::InputError& e) {
     world_.reset();
     return std::string("robot cannot start the run: ") + e.what();
@@ -273,20 +287,20 @@ void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& repl
       out->mutable_truth_t_s()->Reserve(n);
       out->mutable_truth_x_m()->Reserve(n);
       out->mutable_truth_z_m()->Reserve(n);
-      if (sp.hold()) {
-        // warm-up: the hand is held at home and the simulation does not advance
-        for (int k = 1; k <= n; ++k) {
-          out->add_truth_t_s(sp.t_s() + k * h);
-          out->add_truth_x_m(world_->hand_x_m());
-          out->add_truth_z_m(world_->hand_z_m());
-        }
-      } else {
-        world_->command_hand(sp.x_m(), sp.xdot_m_s(), 0.0);
-        for (int k = 0; k < n; ++k) {
-          world_->step(h);
-          out->add_truth_t_s(sp.t_s() + (k + 1) * h);
-          out->add_truth_x_m(world_->hand_x_m());
-          out->add_truth_z_m(world_->hand_z_m());
+      if (with_pole_) {
+        out->mutable_truth_hand_marker_m()->Reserve(3 * n);
+        out->mutable_truth_tip_marker_m()->Reserve(3 * n);
+      }
+      // warm-up (hold): the hand is held at home and the simulation does not advance
+      if (!sp.hold()) world_->command_hand(sp.x_m(), sp.xdot_m_s(), 0.0);
+      for (int k = 1; k <= n; ++k) {
+        if (!sp.hold()) world_->step(h);
+        out->add_truth_t_s(sp.t_s() + k * h);
+        out->add_truth_x_m(world_->hand_x_m());
+        out->add_truth_z_m(world_->hand_z_m());
+        if (with_pole_) {
+          for (double v : world_->marker_position(physics::Marker::kHand)) out->add_truth_hand_marker_m(v);
+          for (double v : world_->marker_position(physics::Marker::kPoleTip)) out->add_truth_tip_marker_m(v);
         }
       }
     }
@@ -369,6 +383,89 @@ void DeviceNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope&
   out->set_valid(r.valid);
   out->set_source_stamp_s(monotonic_s());
   if (device_->state() == devices::Lifecycle::kError) out->set_error(std::string(device_->error()));
+}
+
+// ---------------------------------------------------------------------------------------
+
+std::string TrackerNode::open(const pb::Hello& hello) {
+  try {
+    const auto cfg = config_from_toml(hello.config_toml(), "the learner's config");
+    tracker_ = std::make_unique<devices::SimTracker>(cfg.hardware.tracker);
+  } catch (const core::InputError& e) {
+    tracker_.reset();
+    return std::string("tracker cannot start the run: ") + e.what();
+  }
+  // the embedded run's sensor stream, so that the networked run reproduces it
+  rng_ = core::Rng(envs::sensor_seed(hello.run_seed()));
+  stopped_ = false;
+  return {};
+}
+
+std::string_view TrackerNode::state() const {
+  if (stopped_) return "stopped";
+  if (tracker_ == nullptr) return "idle";
+  return devices::to_string(tracker_->state());
+}
+
+void TrackerNode::stop(std::string_view reason) {
+  stopped_ = true;
+  if (tracker_ != nullptr) tracker_->deactivate();
+  log_.log(fmt::format("stop requested: {} -> tracker stopped", reason));
+}
+
+void TrackerNode::handle(const pb::Envelope& req, double /*now_s*/, pb::Envelope& reply) {
+  if (tracker_ == nullptr) {
+    set_refused(reply, "tracker: no run configured");
+    return;
+  }
+  if (stopped_) {
+    set_refused(reply, "tracker: stopped by request; open a new session");
+    return;
+  }
+  if (req.has_trial_start()) {
+    // a trial restarts simulated time, so the tracker restarts its schedule (as RealEnv::begin)
+    tracker_->deactivate();
+    tracker_->configure();
+    tracker_->activate();
+    set_ack(reply, state());
+    return;
+  }
+  if (!req.has_tracker_input()) {
+    set_refused(reply, "tracker: does not handle " + body_name(req));
+    return;
+  }
+  const auto& in = req.tracker_input();
+  auto* out = reply.mutable_tracker_frames();
+  out->Clear();  // keeps the frames' storage for the next period
+  const auto emit = [&](double now) {
+    while (tracker_->poll(now, frame_)) {
+      auto* f = out->add_frames();
+      f->set_t_capture_s(frame_.t_s);
+      f->set_frame_seq(frame_.seq);
+      const auto put = [](pb::Marker* m, const devices::Marker& d) {
+        m->set_x_m(d.x_m);
+        m->set_y_m(d.y_m);
+        m->set_z_m(d.z_m);
+        m->set_visible(d.visible);
+      };
+      put(f->mutable_hand(), frame_.markers[devices::kHandMarker]);
+      put(f->mutable_tip(), frame_.markers[devices::kTipMarker]);
+    }
+  };
+  // the same order as the embedded environment: sample at each physics step, then deliver
+  for (int i = 0; i < in.truth_t_s_size(); ++i) {
+    const std::array<std::array<double, 3>, 2> truth{
+        std::array<double, 3>{in.truth_hand_m(3 * i), in.truth_hand_m(3 * i + 1), in.truth_hand_m(3 * i + 2)},
+        std::array<double, 3>{in.truth_tip_m(3 * i), in.truth_tip_m(3 * i + 1), in.truth_tip_m(3 * i + 2)}};
+    tracker_->sample(in.truth_t_s(i), truth, rng_);
+    if (tracker_->state() == devices::Lifecycle::kActive) emit(in.truth_t_s(i));
+  }
+  if (tracker_->state() == devices::Lifecycle::kActive) emit(in.t_s());
+  out->set_period(in.period());
+  out->set_t_s(in.t_s());
+  out->set_overflow(tracker_->overflow_count());
+  out->set_source_stamp_s(monotonic_s());
+  if (tracker_->state() == devices::Lifecycle::kError) out->set_error(std::string(tracker_->error()));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -466,7 +563,10 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
     const pb::Envelope* req = nullptr;
     const auto status = decoder.decode(server.data(), server.size(), req);
     pb::Envelope& out = replies[req != nullptr ? static_cast<std::size_t>(req->body_case()) % replies.size() : 0];
-    out.set_protocol(kProtocolVersion);
+    // a reply speaks the version of its request (a Welcome: the version agreed), or the nearest
+    // one this node speaks (a refused Hello from a newer peer)
+    out.set_protocol(req != nullptr ? std::clamp(req->protocol(), kProtocolMinVersion, kProtocolVersion)
+                                    : kProtocolVersion);
     out.set_seq(++seq);
     out.set_stamp_s(now);
     out.set_session(session);
@@ -488,10 +588,10 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
     ++stats.requests;
     if (req->has_hello()) {
       const auto& h = req->hello();
-      const std::uint32_t v = negotiate(h.protocol_min(), h.protocol_max());
+      const std::uint32_t v = negotiate(h.protocol_min(), h.protocol_max(), node.min_protocol());
       std::string why;
       if (v == 0) {
-        why = version_mismatch(h.protocol_min(), h.protocol_max());
+        why = version_mismatch(h.protocol_min(), h.protocol_max(), node.min_protocol());
       } else if (h.expect() != pb::ROLE_UNSPECIFIED && h.expect() != node.role()) {
         why = fmt::format("this node is the {}, not the {}", role_name(node.role()), role_name(h.expect()));
       } else {
@@ -504,6 +604,7 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
       } else {
         session = ++next_session;
         last_seq = req->seq();
+        out.set_protocol(v);
         auto* w = out.mutable_welcome();
         w->set_protocol(v);
         w->set_role(node.role());

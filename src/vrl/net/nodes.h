@@ -17,6 +17,7 @@
 #include "vrl/core/rng.h"
 #include "vrl/devices/estimator.h"
 #include "vrl/devices/input_device.h"
+#include "vrl/devices/tracker.h"
 #include "vrl/envs/spaces.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/protocol.h"
@@ -28,6 +29,10 @@ namespace vrl::net {
 
 /// Throws core::InputError naming the first bad net.* value.
 void validate(const experiment::NetParams& n);
+
+/// Where a node listens by default, as an offset from net.base_port: robot 0, device 1,
+/// virtual 2, tracker 3.
+int port_offset(pb::Role role);
 
 /// A config from TOML text (as sent in Hello.config_toml): defaults, then the text. Throws
 /// core::InputError naming the problem, with `source` as the file name in messages.
@@ -75,6 +80,8 @@ class NodeLogic {
   virtual std::string_view state() const = 0;
   /// The limits announced in Welcome (robot only).
   virtual void limits(pb::SafetyLimits& /*out*/) const {}
+  /// The oldest protocol version a session with this node may speak.
+  virtual std::uint32_t min_protocol() const { return kProtocolMinVersion; }
 };
 
 /// The robot side's checks on set points (docs/protocol.md, "Safety"): workspace, velocity
@@ -104,7 +111,9 @@ class SetPointGuard {
 };
 
 /// The robot node. Simulated: a MuJoCo servo arm (physics::ArmWorld) stepped 1 ms at a time,
-/// with the hand truth of every physics step in each RobotState for a simulated device.
+/// with the hand truth of every physics step in each RobotState for a simulated device. For the
+/// real stage (run.env = "real") the arm carries the MuJoCo pole, as in envs::RealEnv, and each
+/// RobotState also holds the true hand and pole-tip markers of every step for a simulated tracker.
 /// Safety limits and the watchdog come from the node's own config, never from the client.
 class RobotNode final : public NodeLogic {
  public:
@@ -128,6 +137,7 @@ class RobotNode final : public NodeLogic {
   std::unique_ptr<SetPointGuard> guard_;
   experiment::Config cfg_;
   bool lockstep_ = true;
+  bool with_pole_ = false;
   int physics_per_control_ = 20;
   pb::ArmState state_ = pb::ARM_INACTIVE;
   double home_x_m_ = 0.0;
@@ -150,6 +160,29 @@ class DeviceNode final : public NodeLogic {
   EventLog& log_;
   std::unique_ptr<devices::SimHapticDevice> device_;
   core::Rng rng_;
+  bool stopped_ = false;
+};
+
+/// The tracker node: the simulated motion tracker (devices::SimTracker), sampling the marker
+/// truth it is sent with noise and dropouts from its own stream, seeded envs::sensor_seed(run
+/// seed) as in the embedded envs::RealEnv, and answering with the frames delivered in the period.
+/// The estimator is not here: it runs in the learner (envs::RealSpace), where RealEnv runs it.
+class TrackerNode final : public NodeLogic {
+ public:
+  explicit TrackerNode(EventLog& log) : log_(log) {}
+  pb::Role role() const override { return pb::TRACKER; }
+  std::string open(const pb::Hello& hello) override;
+  void handle(const pb::Envelope& request, double now_s, pb::Envelope& reply) override;
+  void stop(std::string_view reason) override;
+  std::string_view state() const override;
+  /// The tracker's messages are new in version 2.
+  std::uint32_t min_protocol() const override { return kTrackerProtocolVersion; }
+
+ private:
+  EventLog& log_;
+  std::unique_ptr<devices::SimTracker> tracker_;
+  core::Rng rng_;
+  devices::TrackerFrame frame_;
   bool stopped_ = false;
 };
 

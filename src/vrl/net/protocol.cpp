@@ -38,6 +38,16 @@ bool reading_ok(const pb::DeviceReading& r) {
   return !r.valid() || (finite(r.x_m()) && finite(r.y_m()) && finite(r.z_m()));
 }
 
+bool marker_ok(const pb::Marker& m) {
+  return !m.visible() || (finite(m.x_m()) && finite(m.y_m()) && finite(m.z_m()));
+}
+
+// marker truth: x, y, z per truth time
+bool xyz_ok(const google::protobuf::RepeatedField<double>& t, const google::protobuf::RepeatedField<double>& xyz,
+            bool may_be_empty) {
+  return ((may_be_empty && xyz.empty()) || xyz.size() == 3 * t.size()) && all_finite(xyz);
+}
+
 }  // namespace
 
 std::string_view to_string(DecodeStatus s) {
@@ -99,7 +109,8 @@ DecodeStatus Decoder::decode(const void* data, std::size_t size, const pb::Envel
     auto* e = google::protobuf::Arena::CreateMessage<pb::Envelope>(&impl_->arena);
     if (!e->ParseFromArray(data, static_cast<int>(size))) {
       s = DecodeStatus::kMalformed;
-    } else if (negotiate(e->protocol(), e->protocol()) == 0) {
+    } else if (!e->has_hello() && negotiate(e->protocol(), e->protocol()) == 0) {
+      // a Hello is always read, so that the refusal can name the versions it offers
       last_protocol_ = e->protocol();
       s = DecodeStatus::kVersion;
     } else if (e->body_case() == pb::Envelope::BODY_NOT_SET) {
@@ -137,7 +148,22 @@ DecodeStatus check_values(const pb::Envelope& e) {
     case pb::Envelope::kRobotState: {
       const auto& m = e.robot_state();
       ok = ok && finite(m.t_s()) && finite(m.hand_x_m()) && finite(m.hand_xdot_m_s()) &&
-           finite(m.source_stamp_s()) && truth_ok(m.truth_t_s(), m.truth_x_m(), m.truth_z_m());
+           finite(m.source_stamp_s()) && truth_ok(m.truth_t_s(), m.truth_x_m(), m.truth_z_m()) &&
+           xyz_ok(m.truth_t_s(), m.truth_hand_marker_m(), true) && xyz_ok(m.truth_t_s(), m.truth_tip_marker_m(), true) &&
+           m.truth_hand_marker_m_size() == m.truth_tip_marker_m_size();
+      break;
+    }
+    case pb::Envelope::kTrackerInput: {
+      const auto& m = e.tracker_input();
+      ok = ok && finite(m.t_s()) && all_finite(m.truth_t_s()) && xyz_ok(m.truth_t_s(), m.truth_hand_m(), false) &&
+           xyz_ok(m.truth_t_s(), m.truth_tip_m(), false);
+      break;
+    }
+    case pb::Envelope::kTrackerFrames: {
+      // frame by frame, a bad one is rejected on its own by check_frame; only what makes the
+      // whole message untrustworthy is rejected here
+      const auto& m = e.tracker_frames();
+      ok = ok && finite(m.t_s()) && finite(m.source_stamp_s());
       break;
     }
     case pb::Envelope::kDeviceInput: {
@@ -191,16 +217,35 @@ pb::Role role_from_name(std::string_view name) {
   return pb::ROLE_UNSPECIFIED;
 }
 
-std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max) {
+std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max, std::uint32_t own_min) {
   return "protocol version mismatch: the peer speaks versions " + std::to_string(peer_min) + ".." +
-         std::to_string(peer_max) + ", this node speaks " + std::to_string(kProtocolMinVersion) + ".." +
+         std::to_string(peer_max) + ", this node speaks " + std::to_string(own_min) + ".." +
          std::to_string(kProtocolVersion);
 }
 
-std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max) {
+std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max, std::uint32_t own_min) {
   const std::uint32_t hi = std::min(peer_max, kProtocolVersion);
-  const std::uint32_t lo = std::max(peer_min, kProtocolMinVersion);
+  const std::uint32_t lo = std::max(peer_min, own_min);
   return (lo <= hi) ? hi : 0;
+}
+
+std::string check_frame(const pb::TrackerFrame& f, std::uint64_t last_seq, double last_t_capture_s, double t_s) {
+  if (!finite(f.t_capture_s())) return "tracker frame with a non-finite capture time";
+  if (!marker_ok(f.hand()) || !marker_ok(f.tip())) {
+    return "tracker frame " + std::to_string(f.frame_seq()) + ": a visible marker has a non-finite coordinate";
+  }
+  if (f.frame_seq() <= last_seq) {
+    return "tracker frame " + std::to_string(f.frame_seq()) + " is not newer than frame " + std::to_string(last_seq);
+  }
+  if (last_seq != 0 && !(f.t_capture_s() > last_t_capture_s)) {
+    return "tracker frame " + std::to_string(f.frame_seq()) + " was captured at " + std::to_string(f.t_capture_s()) +
+           " s, not after the previous frame (" + std::to_string(last_t_capture_s) + " s)";
+  }
+  if (f.t_capture_s() > t_s + 1e-9) {
+    return "tracker frame " + std::to_string(f.frame_seq()) + " was captured at " + std::to_string(f.t_capture_s()) +
+           " s, after the period's end (" + std::to_string(t_s) + " s)";
+  }
+  return {};
 }
 
 }  // namespace vrl::net

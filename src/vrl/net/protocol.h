@@ -16,9 +16,12 @@
 namespace vrl::net {
 
 /// The protocol version this build speaks. A peer speaking no version in common is refused.
-inline constexpr std::uint32_t kProtocolVersion = 1;
-/// The oldest version this build still speaks.
+/// 2 added the tracker (TrackerInput, TrackerFrames, RobotState's marker truth).
+inline constexpr std::uint32_t kProtocolVersion = 2;
+/// The oldest version this build still speaks (version 1 runs the virtual stage).
 inline constexpr std::uint32_t kProtocolMinVersion = 1;
+/// The oldest version with the tracker's messages: a tracker session needs it.
+inline constexpr std::uint32_t kTrackerProtocolVersion = 2;
 /// Default largest accepted message, in bytes (net.max_message_bytes).
 inline constexpr std::size_t kDefaultMaxMessageBytes = 65536;
 
@@ -86,10 +89,18 @@ std::string_view role_name(pb::Role r);
 /// The role of a name; ROLE_UNSPECIFIED for an unknown name.
 pb::Role role_from_name(std::string_view name);
 
-/// The message naming a version mismatch, the same text on both sides.
-std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max);
+/// The message naming a version mismatch, the same text on both sides. `own_min` is the oldest
+/// version this side accepts for the session (a tracker needs kTrackerProtocolVersion).
+std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max,
+                             std::uint32_t own_min = kProtocolMinVersion);
 
-/// Picks the version to speak with a peer speaking [peer_min, peer_max]; 0 when none.
-std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max);
+/// Picks the version to speak with a peer speaking [peer_min, peer_max]: the highest in common
+/// with [own_min, kProtocolVersion]; 0 when none.
+std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max, std::uint32_t own_min = kProtocolMinVersion);
+
+/// Why a tracker frame must not reach the estimator, or an empty string: a frame must be newer
+/// (frame_seq and capture time) than the last one accepted, captured no later than `t_s` (the
+/// period's end), and a visible marker must have finite coordinates.
+std::string check_frame(const pb::TrackerFrame& f, std::uint64_t last_seq, double last_t_capture_s, double t_s);
 
 }  // namespace vrl::net

@@ -35,9 +35,17 @@ RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
   realtime_ = c_.net.clock == "realtime";
   ctx_ = std::make_unique<zmq::context_t>(1);
   const auto max_bytes = static_cast<std::size_t>(c_.net.max_message_bytes);
-  const std::pair<pb::Role, const std::string*> nodes[] = {{pb::ROBOT, &options_.endpoints.robot},
-                                                           {pb::DEVICE, &options_.endpoints.device},
-                                                           {pb::VIRTUAL, &options_.endpoints.virt}};
+  std::vector<std::pair<pb::Role, const std::string*>> nodes;
+  if (c_.run.env == "virtual") {
+    nodes = {{pb::ROBOT, &options_.endpoints.robot}, {pb::DEVICE, &options_.endpoints.device},
+             {pb::VIRTUAL, &options_.endpoints.virt}};
+  } else if (c_.run.env == "real") {
+    nodes = {{pb::ROBOT, &options_.endpoints.robot}, {pb::TRACKER, &options_.endpoints.tracker}};
+    real_.emplace(c_.hardware.pendulum_estimator);
+  } else {
+    throw core::InputError(fmt::format("the {} environment does not run across processes (virtual or real do)",
+                                       c_.run.env));
+  }
   for (const auto& [role, ep] : nodes) {
     if (ep->empty()) throw core::InputError(fmt::format("no endpoint given for the {} node", role_name(role)));
     auto l = std::make_unique<Link>();
@@ -55,6 +63,8 @@ RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
     h->set_config_toml(config_toml_);
     l->heartbeat.mutable_heartbeat();
     l->stop.mutable_stop()->set_from(pb::LEARNER);
+    Link*& slot = role == pb::ROBOT ? robot_ : role == pb::DEVICE ? device_ : role == pb::VIRTUAL ? virt_ : tracker_;
+    slot = l.get();
     links_.push_back(std::move(l));
   }
   if (realtime_) timing_.reserve(static_cast<std::size_t>(3600.0 / c_.timing.control_dt_s));
@@ -109,6 +119,13 @@ bool RemoteEnv::open(Link& l, double deadline_s) {
         throw core::InputError(fmt::format("the {} node at {}: {}", role_name(l.role), l.client->endpoint(),
                                            version_mismatch(w.protocol(), w.protocol())));
       }
+      if (l.role == pb::TRACKER && w.protocol() < kTrackerProtocolVersion) {
+        throw core::InputError(fmt::format("the tracker node at {} agreed protocol version {}; the tracker's messages "
+                                           "need version {}",
+                                           l.client->endpoint(), w.protocol(), kTrackerProtocolVersion));
+      }
+      // every later message of the session speaks the version agreed
+      l.client->set_protocol(w.protocol());
       l.session = w.session();
       l.offset_s = w.server_time_s() - 0.5 * (t0 + t1);
       l.up = true;
@@ -170,9 +187,7 @@ const pb::Envelope* RemoteEnv::exchange(Link& l, pb::Envelope& req) {
 
 bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
                        double& x_measured_m) {
-  Link& robot = *links_[0];
-  Link& device = *links_[1];
-  Link& virt = *links_[2];
+  Link& robot = *robot_;
   // robot: one set point, the hand after the period (and its truth, in simulation)
   auto* sp = robot.work.mutable_set_point();
   sp->set_period(index);
@@ -194,6 +209,15 @@ bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, boo
     pending_fault_ = true;
     return false;
   }
+  // the robot's reply stays valid through the other links' exchanges (each client decodes its own)
+  x_measured_m = 0.0;
+  return tracker_ != nullptr ? measure_real(index, t_end_s, rs, x_measured_m)
+                             : measure_virtual(index, t_end_s, rs, x_measured_m);
+}
+
+bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m) {
+  Link& device = *device_;
+  Link& virt = *virt_;
   // device: the hand truth of the period, and its newest reading at the period's end
   auto* di = device.work.mutable_device_input();
   di->set_period(index);
@@ -201,7 +225,7 @@ bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, boo
   *di->mutable_truth_t_s() = rs.truth_t_s();
   *di->mutable_truth_x_m() = rs.truth_x_m();
   *di->mutable_truth_z_m() = rs.truth_z_m();
-  r = exchange(device, device.work);
+  const pb::Envelope* r = exchange(device, device.work);
   if (r == nullptr) return false;
   if (!r->has_device_reading()) {
     lose(device, "the device node answered with the wrong message");
@@ -226,12 +250,68 @@ bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, boo
   }
   const auto& vs = r->virtual_state();
   obs_valid_ = vs.valid();
-  x_measured_m = 0.0;
   if (obs_valid_) {
     obs_ = {vs.theta_rad(), vs.theta_dot_rad_s(), vs.x_m(), vs.x_dot_m_s()};
     x_measured_m = vs.x_m();
     obs_stamp_s_ = reading_stamp;
   }
+  return true;
+}
+
+bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m) {
+  Link& tracker = *tracker_;
+  // tracker: the marker truth of the period (simulation), the frames delivered by its end
+  auto* ti = tracker.work.mutable_tracker_input();
+  ti->set_period(index);
+  ti->set_t_s(t_end_s);
+  const int n = rs.truth_t_s_size();
+  if (rs.truth_hand_marker_m_size() == 3 * n && rs.truth_tip_marker_m_size() == 3 * n) {
+    *ti->mutable_truth_t_s() = rs.truth_t_s();
+    *ti->mutable_truth_hand_m() = rs.truth_hand_marker_m();
+    *ti->mutable_truth_tip_m() = rs.truth_tip_marker_m();
+  } else {
+    // a real robot sends no marker truth; a real tracker needs none
+    ti->clear_truth_t_s();
+    ti->clear_truth_hand_m();
+    ti->clear_truth_tip_m();
+  }
+  const pb::Envelope* r = exchange(tracker, tracker.work);
+  if (r == nullptr) return false;
+  if (!r->has_tracker_frames()) {
+    lose(tracker, "the tracker node answered with the wrong message");
+    return false;
+  }
+  const auto& tf = r->tracker_frames();
+  if (!tf.error().empty()) {
+    fault_ = "tracker: " + tf.error();
+    pending_fault_ = true;
+    return false;
+  }
+  for (const auto& f : tf.frames()) {
+    // a frame the estimator cannot take (out of order, from the future, NaN while visible) is
+    // dropped and counted; the estimator then sees a missing frame, as on a dropout
+    const std::string why = check_frame(f, last_frame_seq_, last_frame_t_s_, t_end_s);
+    if (!why.empty()) {
+      const auto k = ++tracker.stats.rejected_frames;
+      if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
+        options_.log->log(fmt::format("rejected a tracker frame ({} so far): {}", k, why));
+      }
+      continue;
+    }
+    last_frame_seq_ = f.frame_seq();
+    last_frame_t_s_ = f.t_capture_s();
+    frame_.t_s = f.t_capture_s();
+    frame_.seq = f.frame_seq();
+    const auto get = [](const pb::Marker& m, devices::Marker& d) {
+      d = {m.x_m(), m.y_m(), m.z_m(), m.visible()};
+    };
+    get(f.hand(), frame_.markers[devices::kHandMarker]);
+    get(f.tip(), frame_.markers[devices::kTipMarker]);
+    real_->on_frame(frame_);
+  }
+  // the estimator runs here, as in envs::RealEnv, so the numbers are the embedded run's
+  obs_valid_ = real_->measure(t_end_s, obs_, x_measured_m);
+  if (obs_valid_) obs_stamp_s_ = tf.source_stamp_s() - tracker.offset_s;
   return true;
 }
 
@@ -263,6 +343,11 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
     ts->set_home_x_m(0.0);
     if (exchange(*l, l->trial) == nullptr) return obs_;
   }
+  if (real_) {
+    real_->begin();
+    last_frame_seq_ = 0;
+    last_frame_t_s_ = 0.0;
+  }
   move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, c_.task.planner.move_duration_s);
   t_in_move_s_ = 0.0;
   period_ = 0;
@@ -278,9 +363,9 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
   }
   t_s_ = 0.0;
   if (!obs_valid_) {
-    throw core::InputError(fmt::format("virtual environment: no valid measurement after the {} s warm-up; raise "
+    throw core::InputError(fmt::format("{} environment: no valid measurement after the {} s warm-up; raise "
                                        "hardware.warmup_s or the sensor rate",
-                                       c_.hardware.warmup_s));
+                                       name(), c_.hardware.warmup_s));
   }
   last_obs_ = obs_;
   last_valid_ = true;

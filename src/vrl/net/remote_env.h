@@ -1,10 +1,12 @@
 #pragma once
-// The virtual environment with its parts in other processes: RemoteEnv implements envs::Env,
-// so experiment::run_learning runs unchanged whether its environment is embedded or remote.
-// It is the "computer for learning and control" of the paper: it plans each decision's
-// minimum-jerk move, sends one set point per control period to the robot node, relays the
-// simulated hand truth to the device node and the device reading to the virtual-space node,
-// and returns the virtual space's state to the learner.
+// The virtual and real environments with their parts in other processes: RemoteEnv implements
+// envs::Env, so experiment::run_learning runs unchanged whether its environment is embedded or
+// remote. It is the "computer for learning and control" of the paper: it plans each decision's
+// minimum-jerk move and sends one set point per control period to the robot node. Virtual: it
+// relays the simulated hand truth to the device node and the device reading to the
+// virtual-space node, and returns the virtual space's state. Real: it relays the marker truth
+// to the tracker node and runs the pendulum estimator (envs::RealSpace, as envs::RealEnv does)
+// on the frames the tracker sends back.
 
 #include <array>
 #include <atomic>
@@ -16,7 +18,11 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
+#include "vrl/devices/tracker.h"
 #include "vrl/envs/env.h"
+#include "vrl/envs/spaces.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/nodes.h"
 #include "vrl/net/realtime.h"
@@ -26,10 +32,12 @@
 namespace vrl::net {
 
 /// Where the nodes listen.
+/// Where the nodes listen. Virtual uses robot, device and virt; real uses robot and tracker.
 struct Endpoints {
   std::string robot;
   std::string device;
   std::string virt;
+  std::string tracker;
 };
 
 struct RemoteOptions {
@@ -53,17 +61,18 @@ struct LinkStats {
   std::uint64_t timeouts = 0;
   std::uint64_t rejected_replies = 0;  ///< replies that failed decoding
   std::uint64_t sessions = 0;          ///< sessions opened (1 + reconnections)
+  std::uint64_t rejected_frames = 0;   ///< tracker: frames refused by check_frame, never estimated from
 };
 
 class RemoteEnv final : public envs::Env {
  public:
-  /// Checks the config (throws core::InputError) and prepares the links; nothing is sent
-  /// until the first reset().
+  /// Checks the config (throws core::InputError; run.env must be "virtual" or "real") and
+  /// prepares the links; nothing is sent until the first reset().
   RemoteEnv(const experiment::Config& c, const RemoteOptions& options);
   /// Sends Stop to every node (best effort), so the arm is left stopped.
   ~RemoteEnv() override;
 
-  std::string_view name() const override { return "virtual"; }
+  std::string_view name() const override { return c_.run.env; }
   /// Opens the sessions if needed (waiting up to net.resume_timeout_s for silent nodes), then
   /// starts a trial on every node and runs the sensors' warm-up. When a node does not return,
   /// the trial is void: the next step() reports kFault and gave_up() turns true.
@@ -91,6 +100,9 @@ class RemoteEnv final : public envs::Env {
   void lose(Link& l, const std::string& why);
   bool period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
               double& x_measured_m);
+  // the measuring half of a period, after the robot's state
+  bool measure_virtual(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m);
+  bool measure_real(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m);
   bool stop_requested() const { return options_.stop != nullptr && options_.stop->load(); }
   // one control period's outcome, as the learner's thread consumes it
   struct PeriodOut {
@@ -111,6 +123,15 @@ class RemoteEnv final : public envs::Env {
   bool realtime_ = false;
   std::unique_ptr<zmq::context_t> ctx_;
   std::vector<std::unique_ptr<Link>> links_;
+  Link* robot_ = nullptr;
+  Link* device_ = nullptr;   // virtual
+  Link* virt_ = nullptr;     // virtual
+  Link* tracker_ = nullptr;  // real
+  // real: the estimator on the learner's side, and the newest frame it was given
+  std::optional<envs::RealSpace> real_;
+  devices::TrackerFrame frame_;
+  std::uint64_t last_frame_seq_ = 0;
+  double last_frame_t_s_ = 0.0;
   int steps_per_decision_;
   robot::MinJerkMove move_;
   double t_in_move_s_ = 0.0;

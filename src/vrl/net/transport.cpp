@@ -275,7 +275,8 @@ void Client::reconnect() {
 
 const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
   e.set_seq(++seq_);
-  e.set_protocol(kProtocolVersion);
+  // a Hello speaks the oldest version offered, which any peer that can agree on one decodes
+  e.set_protocol(e.has_hello() ? e.hello().protocol_min() : protocol_);
   e.set_stamp_s(monotonic_s());
   const std::size_t n = encode(e, out_.data(), out_.size());
   VRL_CHECK(n > 0);

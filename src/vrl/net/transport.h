@@ -132,6 +132,9 @@ class Client {
   /// Drops the connection and anything queued on it, and connects again.
   void reconnect();
 
+  /// The version to put in every Envelope but Hello's (which carries its protocol_min): the one
+  /// the session agreed in Welcome.
+  void set_protocol(std::uint32_t version) { protocol_ = version; }
   const std::string& endpoint() const { return endpoint_; }
   const RejectCounts& rejects() const { return decoder_.rejects(); }
   /// Skipped replies to older requests.
@@ -150,6 +153,7 @@ class Client {
   std::vector<unsigned char> out_;
   std::uint64_t seq_ = 0;
   std::uint64_t stale_ = 0;
+  std::uint32_t protocol_ = kProtocolVersion;
 };
 
 /// Monotonic clock in seconds (CLOCK_MONOTONIC), the clock of every stamp_s.

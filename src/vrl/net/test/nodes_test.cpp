@@ -49,7 +49,7 @@ struct Nodes {
   }
   RemoteOptions options() const {
     RemoteOptions o;
-    o.endpoints = {robot->endpoint(), device->endpoint(), virt->endpoint()};
+    o.endpoints = {robot->endpoint(), device->endpoint(), virt->endpoint(), {}};
     return o;
   }
 };
@@ -130,7 +130,7 @@ TEST(RemoteEnv, RobotRefusesASetPointOutsideItsWorkspace) {
   robot_net.x_max_m = 0.001;
   NodeThread robot(pb::ROBOT, robot_net), device(pb::DEVICE, c.net), virt(pb::VIRTUAL, c.net);
   RemoteOptions o;
-  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint()};
+  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint(), {}};
   RemoteEnv env(c, o);
   core::Rng rng(1);
   env.reset(rng);

@@ -1,5 +1,6 @@
 #include "vrl/net/protocol.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -60,10 +61,10 @@ TEST(Protocol, RejectsAndCountsBadFrames) {
   EXPECT_EQ(d.decode(big.data(), big.size(), out), DecodeStatus::kOversized);
   // another version
   auto v2 = set_point_message();
-  v2.set_protocol(2);
+  v2.set_protocol(3);
   const std::string w2 = wire(v2);
   EXPECT_EQ(d.decode(w2.data(), w2.size(), out), DecodeStatus::kVersion);
-  EXPECT_EQ(d.last_protocol(), 2u);
+  EXPECT_EQ(d.last_protocol(), 3u);
   // no body
   pb::Envelope empty;
   empty.set_protocol(kProtocolVersion);
@@ -86,6 +87,45 @@ TEST(Protocol, RejectsAndCountsBadFrames) {
   EXPECT_EQ(d.rejects().no_body, 1u);
   EXPECT_EQ(d.rejects().bad_value, 2u);
   EXPECT_EQ(d.rejects().total(), 6u);
+}
+
+TEST(Protocol, TrackerMessagesAreChecked) {
+  Decoder d;
+  const pb::Envelope* out = nullptr;
+  const auto decode = [&](const pb::Envelope& e) {
+    const std::string w = wire(e);
+    return d.decode(w.data(), w.size(), out);
+  };
+  // marker truth: three coordinates per truth time
+  pb::Envelope ti;
+  ti.set_protocol(kProtocolVersion);
+  auto* in = ti.mutable_tracker_input();
+  in->add_truth_t_s(0.001);
+  for (double v : {0.0, 0.0, 0.3}) in->add_truth_hand_m(v);
+  for (double v : {0.0, 0.0, 0.8}) in->add_truth_tip_m(v);
+  EXPECT_EQ(decode(ti), DecodeStatus::kOk);
+  in->add_truth_tip_m(1.0);
+  EXPECT_EQ(decode(ti), DecodeStatus::kBadValue);
+  pb::Envelope rs;
+  rs.set_protocol(kProtocolVersion);
+  rs.mutable_robot_state()->add_truth_t_s(0.001);
+  rs.mutable_robot_state()->add_truth_x_m(0.0);
+  rs.mutable_robot_state()->add_truth_z_m(0.3);
+  EXPECT_EQ(decode(rs), DecodeStatus::kOk);  // no markers: the virtual stage
+  rs.mutable_robot_state()->add_truth_hand_marker_m(0.0);
+  EXPECT_EQ(decode(rs), DecodeStatus::kBadValue);
+  // a frame is judged on its own, against the last one accepted and the period's end
+  pb::TrackerFrame f;
+  f.set_frame_seq(5);
+  f.set_t_capture_s(0.02);
+  f.mutable_hand()->set_visible(true);
+  f.mutable_tip()->set_x_m(std::nan(""));  // not visible: NaN allowed
+  EXPECT_EQ(check_frame(f, 4, 0.015, 0.02), "");
+  EXPECT_EQ(check_frame(f, 5, 0.015, 0.02), "tracker frame 5 is not newer than frame 5");
+  EXPECT_THAT(check_frame(f, 4, 0.02, 0.02), ::testing::HasSubstr("not after the previous frame"));
+  EXPECT_THAT(check_frame(f, 4, 0.015, 0.01), ::testing::HasSubstr("after the period's end"));
+  f.mutable_tip()->set_visible(true);
+  EXPECT_EQ(check_frame(f, 4, 0.015, 0.02), "tracker frame 5: a visible marker has a non-finite coordinate");
 }
 
 TEST(Protocol, InvalidReadingsMayCarryNaN) {
@@ -139,10 +179,18 @@ TEST(Protocol, FuzzCorpusDecodesWithoutCrashing) {
 }
 
 TEST(Protocol, VersionsAreNegotiated) {
+  EXPECT_EQ(kProtocolVersion, 2u);
   EXPECT_EQ(negotiate(1, 1), 1u);
   EXPECT_EQ(negotiate(1, 5), kProtocolVersion);
-  EXPECT_EQ(negotiate(2, 3), 0u);
-  EXPECT_EQ(version_mismatch(2, 3), "protocol version mismatch: the peer speaks versions 2..3, this node speaks 1..1");
+  EXPECT_EQ(negotiate(2, 3), 2u);
+  EXPECT_EQ(negotiate(3, 4), 0u);
+  EXPECT_EQ(version_mismatch(3, 4), "protocol version mismatch: the peer speaks versions 3..4, this node speaks 1..2");
+  // a tracker session needs version 2: a version-1 peer is refused by name
+  EXPECT_EQ(negotiate(1, 1, kTrackerProtocolVersion), 0u);
+  EXPECT_EQ(negotiate(1, 2, kTrackerProtocolVersion), 2u);
+  EXPECT_EQ(version_mismatch(1, 1, kTrackerProtocolVersion),
+            "protocol version mismatch: the peer speaks versions 1..1, this node speaks 2..2");
+  EXPECT_EQ(role_from_name("tracker"), pb::TRACKER);
   EXPECT_EQ(role_from_name("device"), pb::DEVICE);
   EXPECT_EQ(role_name(pb::VIRTUAL), "virtual");
   EXPECT_EQ(role_from_name("moon"), pb::ROLE_UNSPECIFIED);

@@ -86,11 +86,11 @@ TEST(Transport, VersionMismatchIsRefusedWithAClearMessage) {
   NodeThread dev(pb::DEVICE, n);
   zmq::context_t ctx;
   Client c(ctx, dev.endpoint(), ClientSecurity{}, 65536);
-  auto h = hello(2, 3);
+  auto h = hello(3, 4);
   const auto* r = c.request(h, 2.0);
   ASSERT_NE(r, nullptr);
   ASSERT_TRUE(r->has_refused());
-  EXPECT_EQ(r->refused().reason(), "protocol version mismatch: the peer speaks versions 2..3, this node speaks 1..1");
+  EXPECT_EQ(r->refused().reason(), "protocol version mismatch: the peer speaks versions 3..4, this node speaks 1..2");
   // the wrong role is refused too
   auto wrong = hello(1, 1);
   wrong.mutable_hello()->set_expect(pb::ROBOT);

@@ -1,0 +1,195 @@
+// The real stage across the network in one process over loopback: the robot node carrying the
+// pole and the tracker node, against the embedded envs::RealEnv; and the tracker's faults.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <thread>
+
+#include "vrl/envs/arm_envs.h"
+#include "vrl/experiment/learn.h"
+#include "vrl/net/node_thread.h"
+#include "vrl/net/remote_env.h"
+
+namespace vrl::net {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path temp_dir(const std::string& name) {
+  const auto p = fs::temp_directory_path() / ("vrl_tracker_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+std::string settled_state(const NodeThread& n, const std::string& want) {
+  for (int i = 0; i < 200 && n.state() != want; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return n.state();
+}
+
+experiment::Config real_config(int trials, std::vector<std::string> extra = {}) {
+  std::vector<std::string> o = {"run.env=\"real\"", "run.seed=4", "run.max_trials=" + std::to_string(trials)};
+  o.insert(o.end(), extra.begin(), extra.end());
+  return experiment::load_config("", o);
+}
+
+RemoteOptions real_options(const std::string& robot, const std::string& tracker) {
+  RemoteOptions o;
+  o.endpoints.robot = robot;
+  o.endpoints.tracker = tracker;
+  return o;
+}
+
+TEST(RemoteEnvReal, ReproducesTheEmbeddedRunBitForBit) {
+  const auto c = real_config(6);
+  const auto a = temp_dir("embedded"), b = temp_dir("remote");
+  {
+    envs::RealEnv env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed));
+    experiment::RunOptions o;
+    o.out_dir = a.string();
+    experiment::run_learning(c, env, o);
+  }
+  NodeThread robot(pb::ROBOT, c.net), tracker(pb::TRACKER, c.net);
+  {
+    RemoteEnv env(c, real_options(robot.endpoint(), tracker.endpoint()));
+    EXPECT_EQ(env.name(), "real");
+    experiment::RunOptions o;
+    o.out_dir = b.string();
+    const auto s = experiment::run_learning(c, env, o);
+    EXPECT_EQ(s.trials, 6);
+    EXPECT_EQ(s.faults, 0);
+    for (const auto& l : env.link_stats()) EXPECT_EQ(l.rejected_frames, 0u) << l.role;
+  }
+  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv", "config.toml"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+  EXPECT_GT(slurp(b / "trace.csv").size(), 100u);
+  EXPECT_EQ(settled_state(robot, "estopped"), "estopped");
+}
+
+TEST(RemoteEnvReal, ASilentTrackerStopsTheRobotAndEndsTheRun) {
+  auto c = real_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=0.3"});
+  NodeThread robot(pb::ROBOT, c.net);
+  auto tracker = std::make_unique<NodeThread>(pb::TRACKER, c.net);
+  RemoteEnv env(c, real_options(robot.endpoint(), tracker->endpoint()));
+  core::Rng rng(1);
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kRunning);
+  EXPECT_EQ(settled_state(robot, "active"), "active");
+  tracker->quit();
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("the tracker node at tcp://127.0.0.1:"));
+  EXPECT_THAT(env.fault(), HasSubstr("went silent"));
+  // the robot made its safe stop
+  EXPECT_EQ(settled_state(robot, "estopped"), "estopped");
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_TRUE(env.gave_up());
+  EXPECT_THAT(env.fault(), HasSubstr("the tracker node at tcp://127.0.0.1:"));
+  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 0.3 s"));
+}
+
+// a tracker that corrupts its frames: one repeated, one visible with a NaN, one from the future
+class BadTracker final : public NodeLogic {
+ public:
+  explicit BadTracker(EventLog& log) : inner_(log) {}
+  pb::Role role() const override { return pb::TRACKER; }
+  std::string open(const pb::Hello& h) override { return inner_.open(h); }
+  void stop(std::string_view reason) override { inner_.stop(reason); }
+  std::string_view state() const override { return inner_.state(); }
+  std::uint32_t min_protocol() const override { return inner_.min_protocol(); }
+  void handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) override {
+    inner_.handle(req, now_s, reply);
+    if (!reply.has_tracker_frames() || reply.tracker_frames().frames_size() == 0) return;
+    auto* frames = reply.mutable_tracker_frames()->mutable_frames();
+    ++periods_;
+    if (periods_ == 8) *frames->Add() = frames->Get(0);  // a duplicate
+    if (periods_ == 9) frames->Mutable(0)->mutable_tip()->set_x_m(std::numeric_limits<double>::quiet_NaN());
+    if (periods_ == 10) {
+      auto* f = frames->Add();
+      *f = frames->Get(frames->size() - 2);
+      f->set_frame_seq(f->frame_seq() + 1000);
+      f->set_t_capture_s(f->t_capture_s() + 5.0);
+    }
+  }
+
+ private:
+  TrackerNode inner_;
+  int periods_ = 0;
+};
+
+TEST(RemoteEnvReal, MalformedTrackerFramesAreRejectedAndCounted) {
+  const auto c = real_config(1);
+  NodeThread robot(pb::ROBOT, c.net);
+  zmq::context_t ctx(1);
+  EventLog tracker_log("tracker");
+  tracker_log.set_echo(false);
+  BadTracker bad(tracker_log);
+  Server server(ctx, "127.0.0.1", 0, ServerSecurity{}, 65536);
+  std::atomic<bool> quit{false};
+  std::thread serving([&] {
+    ServeOptions o;
+    o.quit = &quit;
+    o.poll_s = 0.01;
+    serve(server, bad, tracker_log, o);
+  });
+  EventLog log("learner");
+  log.set_echo(false);
+  const auto events = temp_dir("events");
+  fs::create_directories(events);
+  log.open((events / "events.log").string());
+  auto o = real_options(robot.endpoint(), server.endpoint());
+  o.log = &log;
+  {
+    RemoteEnv env(c, o);
+    core::Rng rng(1);
+    env.reset(rng);
+    // the bad frames come in the first decision after the warm-up; none reaches the estimator
+    for (int i = 0; i < 3; ++i) ASSERT_EQ(env.step(0.0, rng).status, envs::StepStatus::kRunning);
+    std::uint64_t rejected = 0;
+    for (const auto& l : env.link_stats()) {
+      if (l.role == "tracker") rejected = l.rejected_frames;
+    }
+    EXPECT_EQ(rejected, 3u);
+  }
+  quit = true;
+  serving.join();
+  const auto text = slurp(events / "events.log");
+  EXPECT_THAT(text, HasSubstr("rejected a tracker frame (1 so far): tracker frame"));
+  EXPECT_THAT(text, HasSubstr("is not newer than frame"));
+  EXPECT_THAT(text, HasSubstr("a visible marker has a non-finite coordinate"));
+  EXPECT_THAT(text, HasSubstr("after the period's end"));
+}
+
+TEST(TrackerNode, RefusesAVersion1SessionByName) {
+  experiment::NetParams n;
+  NodeThread tracker(pb::TRACKER, n);
+  zmq::context_t ctx;
+  Client client(ctx, tracker.endpoint(), ClientSecurity{}, 65536);
+  pb::Envelope e;
+  auto* h = e.mutable_hello();
+  h->set_protocol_min(1);
+  h->set_protocol_max(1);
+  h->set_role(pb::LEARNER);
+  h->set_expect(pb::TRACKER);
+  h->set_config_toml(experiment::to_toml(real_config(1)));
+  const auto* r = client.request(e, 2.0);
+  ASSERT_NE(r, nullptr);
+  ASSERT_TRUE(r->has_refused());
+  EXPECT_EQ(r->refused().reason(), "protocol version mismatch: the peer speaks versions 1..1, this node speaks 2..2");
+}
+
+}  // namespace
+}  // namespace vrl::net
