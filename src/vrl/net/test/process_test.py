@@ -2,6 +2,8 @@
 """Networked runs across real processes over loopback (ctest runs each case):
 
   equal VRL   vrl up reproduces vrl learn with the same seed and trials
+  real VRL    the same for the real stage (robot carrying the pole, tracker node)
+  tracker VRL kill -9 of the tracker mid-run of the real stage: safe stop, clear message
   kill VRL    kill -9 of a node mid-run: safe stop, clear message, files kept
   stall VRL   SIGSTOP of a node mid-run: safe stop, then the run resumes after SIGCONT
   curve VRL   a client without an allowed CURVE key gets nothing
@@ -54,16 +56,16 @@ def wait_trials(out, n, timeout=30.0):
     fail(f"fewer than {n} trials in {path} after {timeout} s")
 
 
-def up(vrl, out, *extra):
-    return subprocess.Popen([vrl, "up", "--env", "virtual", "--seed", "5", "--out", out, "--quiet", *extra],
+def up(vrl, out, *extra, env="virtual"):
+    return subprocess.Popen([vrl, "up", "--env", env, "--seed", "5", "--out", out, "--quiet", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def case_equal(vrl, tmp):
+def case_equal(vrl, tmp, env="virtual", seed="5", trials="30"):
     a, b = os.path.join(tmp, "learn"), os.path.join(tmp, "up")
-    subprocess.run([vrl, "learn", "--env", "virtual", "--seed", "5", "--max-trials", "30", "--out", a, "--quiet"],
+    subprocess.run([vrl, "learn", "--env", env, "--seed", seed, "--max-trials", trials, "--out", a, "--quiet"],
                    check=True, capture_output=True)
-    p = subprocess.run([vrl, "up", "--env", "virtual", "--seed", "5", "--max-trials", "30", "--out", b, "--quiet"],
+    p = subprocess.run([vrl, "up", "--env", env, "--seed", seed, "--max-trials", trials, "--out", b, "--quiet"],
                        capture_output=True, text=True)
     if p.returncode != 0:
         fail(f"vrl up exited {p.returncode}: {p.stderr}")
@@ -74,7 +76,44 @@ def case_equal(vrl, tmp):
     for k in ("trials", "steps", "best_hold_s", "units_critic", "faults", "reached"):
         if sa[k] != sb[k]:
             fail(f"summary.json {k}: {sa[k]} vs {sb[k]}")
-    print(f"trials.csv, model.vrlm, trace.csv, config.toml byte-identical over {sa['trials']} trials")
+    print(f"{env}: trials.csv, model.vrlm, trace.csv, config.toml byte-identical over {sa['trials']} trials")
+    return b
+
+
+def case_real(vrl, tmp):
+    b = case_equal(vrl, tmp, env="real", seed="3", trials="60")
+    logs = os.listdir(os.path.join(b, "logs"))
+    if "tracker.log" not in logs or "device.log" in logs:
+        fail(f"the real stage should run the robot and the tracker, not the device: {logs}")
+    links = {l["role"]: l for l in json.loads(read(os.path.join(b, "net.json")))["links"]}
+    if set(links) != {"robot", "tracker"} or links["tracker"]["rejected_frames"] != 0:
+        fail(f"unexpected links in net.json: {links}")
+
+
+def case_tracker(vrl, tmp):
+    out = os.path.join(tmp, "tracker")
+    p = up(vrl, out, "--max-trials", "100000", "--restarts", "0", "--set", "net.reply_timeout_s=0.3",
+           "--set", "net.resume_timeout_s=1", env="real")
+    wait_trials(out, 20)
+    victim = node_pid(p.pid, "tracker")
+    os.kill(victim, signal.SIGKILL)
+    t0 = time.time()
+    _, err = p.communicate(timeout=30)
+    if p.returncode == 0:
+        fail("vrl up exited 0 after the tracker was killed")
+    for want in ("the tracker node at tcp://127.0.0.1:", "did not answer within 1 s", "killed by signal 9",
+                 "the files in"):
+        if want not in err:
+            fail(f"stderr lacks '{want}':\n{err}")
+    if "the tracker node" not in read(os.path.join(out, "events.log")).decode():
+        fail("events.log does not record the lost tracker")
+    robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
+    if "stop requested: the tracker node" not in robot_log or "arm estopped" not in robot_log:
+        fail(f"the robot did not make the safe stop:\n{robot_log}")
+    summary = json.loads(read(os.path.join(out, "summary.json")))
+    if not summary["aborted"] or summary["trials"] < 20:
+        fail(f"summary.json does not record the end: {summary}")
+    print(f"killed the tracker; vrl up ended {time.time() - t0:.1f} s later:\n{err.strip()}")
 
 
 def case_kill(vrl, tmp):
