@@ -40,6 +40,7 @@ struct UpArgs {
   std::string config;
   std::vector<std::string> sets;
   std::string out;
+  std::string init;
   int max_trials = 0;
   bool curve = false;
   int restarts = 1;
@@ -287,6 +288,7 @@ int run_up(const UpArgs& a) {
     learner = std::make_unique<Child>();
     learner->role = "learner";
     learner->args = {"node", "learner", "--out", a.out};
+    if (!a.init.empty()) learner->args.insert(learner->args.end(), {"--init", a.init});
     for (const auto& n : nodes) {
       learner->args.push_back("--" + n->role);
       learner->args.push_back(n->endpoint);
@@ -381,6 +383,8 @@ void add_up_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--out", a->out, "run a learning run into this folder (the same files as vrl learn)");
   cmd->add_option("--max-trials", a->max_trials, "trial cap");
+  cmd->add_option("--init", a->init, "continue from this model file (transfer, as vrl learn --init)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--curve", a->curve, "encrypt and authenticate every link with fresh CURVE keys");
   cmd->add_option("--restarts", a->restarts, "restart a node that dies this many times (default 1)");
   cmd->add_option("--external", a->external, "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
