@@ -41,9 +41,15 @@ cases = {
     "virtual_input": env(10, virtual_input=pb.VirtualInput(period=1, t_s=0.02, reading=pb.DeviceReading(valid=False))),
     "virtual_state": env(11, virtual_state=pb.VirtualState(period=1, t_s=0.02, theta_rad=0.01, valid=True)),
     "heartbeat": env(12, heartbeat=pb.Heartbeat()),
+    "tracker_input": env(13, tracker_input=pb.TrackerInput(period=1, t_s=0.02, truth_t_s=[0.001],
+                                                           truth_hand_m=[0.0, 0.0, 0.7], truth_tip_m=[0.0, 0.0, 1.2])),
+    "tracker_frames": env(14, tracker_frames=pb.TrackerFrames(
+        period=1, t_s=0.02, source_stamp_s=3.0,
+        frames=[pb.TrackerFrame(t_capture_s=0.005, frame_seq=1, hand=pb.Marker(x_m=0.0, z_m=0.7, visible=True),
+                                tip=pb.Marker(x_m=float("nan"), visible=False))])),
     "empty": b"",
     "truncated": env(6, set_point=pb.SetPoint(period=1, x_m=0.001))[:-3],
-    "version2": pb.Envelope(protocol=2, seq=1, heartbeat=pb.Heartbeat()).SerializeToString(),
+    "version3": pb.Envelope(protocol=3, seq=1, heartbeat=pb.Heartbeat()).SerializeToString(),
     "junk": b"\xff\xff\xff\xff\x0f not protobuf",
 }
 for name, data in cases.items():

@@ -8,6 +8,7 @@
   stall VRL   SIGSTOP of a node mid-run: safe stop, then the run resumes after SIGCONT
   curve VRL   a client without an allowed CURVE key gets nothing
   bridge VRL  the Python device bridge of examples/ plays the device of a run
+  trackerbridge VRL  the Python tracker bridge of examples/ plays the tracker of a real-stage run
 """
 import json
 import os
@@ -227,6 +228,26 @@ def case_bridge(vrl, tmp):
         bridge.terminate()
         bridge.wait(timeout=10)
     print("the Python device bridge played the device for 10 trials")
+
+
+def case_trackerbridge(vrl, tmp):
+    bridge = subprocess.Popen(["/usr/bin/python3", os.path.join(SRC, "examples", "tracker_bridge.py"), "--port", "0"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        ep = bridge.stdout.readline().split()[-1]
+        out = os.path.join(tmp, "trackerbridge")
+        p = subprocess.run([vrl, "up", "--env", "real", "--seed", "2", "--max-trials", "10", "--out", out,
+                            "--external", f"tracker={ep}", "--quiet"], capture_output=True, text=True, timeout=120)
+        if p.returncode != 0:
+            fail(f"vrl up with the Python tracker exited {p.returncode}:\n{p.stderr}")
+        s = json.loads(read(os.path.join(out, "summary.json")))
+        links = {l["role"]: l for l in json.loads(read(os.path.join(out, "net.json")))["links"]}
+        if s["trials"] != 10 or s["faults"] != 0 or links["tracker"]["rejected_frames"] != 0:
+            fail(f"unexpected summary: {s}, links {links}")
+    finally:
+        bridge.terminate()
+        bridge.wait(timeout=10)
+    print(f"the Python tracker bridge played the tracker for 10 trials ({s['steps']} control steps)")
 
 
 if __name__ == "__main__":
