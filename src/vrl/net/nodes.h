@@ -1,9 +1,9 @@
 #pragma once
 // The logic of the networked nodes, without sockets: each node turns one request into one
 // reply, so that tests drive it directly and `serve` runs it behind a Server. The simulated
-// nodes wrap the same pieces as the embedded virtual environment (envs::VirtualEnv): the
-// MuJoCo servo arm, the simulated haptic device with its own noise stream, and the hand
-// estimator feeding eq. (1).
+// nodes wrap the same pieces as the embedded environments (envs::VirtualEnv, envs::RealEnv):
+// the MuJoCo servo arm (with the pole for the real stage), the simulated haptic device and
+// motion tracker with their own noise stream, and envs::VirtualSpace feeding eq. (1).
 
 #include <atomic>
 #include <cstdint>
