@@ -112,8 +112,10 @@ def case_tracker(vrl, tmp):
     if "stop requested: the tracker node" not in robot_log or "arm estopped" not in robot_log:
         fail(f"the robot did not make the safe stop:\n{robot_log}")
     summary = json.loads(read(os.path.join(out, "summary.json")))
-    if not summary["aborted"] or summary["trials"] < 20:
-        fail(f"summary.json does not record the end: {summary}")
+    # the cause comes from Env::fault(), as for an embedded env
+    if not summary["aborted"] or "the tracker node at tcp://127.0.0.1:" not in summary["aborted"] \
+            or summary["trials"] < 20:
+        fail(f"summary.json does not record the end and its cause: {summary}")
     print(f"killed the tracker; vrl up ended {time.time() - t0:.1f} s later:\n{err.strip()}")
 
 
