@@ -193,10 +193,13 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
           ro.init_model = init;
           ro.stop = opt.stop;
           ro.observer = opt.observer_for ? opt.observer_for(chain.cond.name, chain.seed, stage) : nullptr;
-          const auto summary = run_learning(c, *env, ro);
+          ro.control_observer =
+              opt.control_observer_for ? opt.control_observer_for(chain.cond.name, chain.seed, stage) : nullptr;
+          StageResult result{chain.cond.name, stage, dir.string(), chain.seed, run_learning(c, *env, ro)};
           init = (dir / "model.vrlm").string();
+          if (opt.on_stage_end) opt.on_stage_end(result);
           std::lock_guard<std::mutex> lock(mu);
-          results.push_back({chain.cond.name, stage, dir.string(), chain.seed, summary});
+          results.push_back(std::move(result));
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mu);

@@ -24,22 +24,30 @@ struct Condition {
 /// The three conditions of the paper's Table 1.
 std::vector<Condition> table1_conditions();
 
+/// One stage's result, as the table needs it.
+struct StageResult {
+  std::string condition, stage, dir;
+  int seed = 0;
+  RunSummary summary;
+};
+
 struct StudyOptions {
   std::string out_dir;
   int seeds = 3;
   int first_seed = 1;
   int jobs = 0;  ///< parallel runs; 0 = one per core
   const std::atomic<bool>* stop = nullptr;
-  /// Observers for the live view and progress; may be null. Called from worker threads.
+  // The hooks below may be empty. Each is called from the worker thread that runs the stage,
+  // outside the step loop, so they may allocate; a stage's observers are then fed from that
+  // thread only. Chains run in parallel, so hooks for different stages run at the same time.
+  /// A stage's run observer (progress line, live view), asked for just before it starts.
   std::function<RunObserver*(const std::string& condition, int seed, const std::string& stage)>
       observer_for;
-};
-
-/// One stage's result, as the table needs it.
-struct StageResult {
-  std::string condition, stage, dir;
-  int seed = 0;
-  RunSummary summary;
+  /// A stage's control-period observer (the live view's pendulum, pacing), ditto.
+  std::function<envs::ControlObserver*(const std::string& condition, int seed, const std::string& stage)>
+      control_observer_for;
+  /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted).
+  std::function<void(const StageResult&)> on_stage_end;
 };
 
 /// Runs every condition for every seed (in parallel, one chain per worker), then writes
