@@ -107,6 +107,7 @@ class Panel final : public experiment::RunObserver, public envs::ControlObserver
   AppendLog<TrialRow> log;
   SeqSlot<Progress> progress;
   std::atomic<bool> done{false};
+  std::string note;  // written once before done is set, read only after done is seen
 
   // the sampler's place in the buffers (sampler thread only)
   std::uint64_t next_sample = 0, next_decision = 0, progress_version = 0;
@@ -226,7 +227,8 @@ struct LiveView::Impl {
       p.next_sample = p.samples.read_since(p.next_sample, kSamplesPerFrame, samples, &skipped);
       p.next_decision = p.decisions.read_since(p.next_decision, kDecisionsPerFrame, decisions);
       Progress pr{};
-      const bool have_progress = p.progress.read(pr);
+      // a slot never written reads as zeros: a panel whose run has not started has no progress
+      const bool have_progress = p.progress.version() != 0 && p.progress.read(pr);
       const auto version = p.progress.version();
       const bool done = p.done.load(std::memory_order_acquire);
       all_done = all_done && done;
@@ -238,6 +240,7 @@ struct LiveView::Impl {
       if (i) e += ',';
       fmt::format_to(std::back_inserter(e), "{{\"name\":\"{}\",\"done\":{},\"skipped\":{},", detail::json_escape(p.name),
                      done, skipped);
+      if (done && !p.note.empty()) fmt::format_to(std::back_inserter(e), "\"note\":\"{}\",", detail::json_escape(p.note));
       if (have_progress) {
         fmt::format_to(std::back_inserter(e),
                        "\"progress\":{{\"trials\":{},\"first_success\":{},\"reached\":{},\"units\":{},\"steps\":{},\"best_hold_s\":",
@@ -440,10 +443,13 @@ envs::ControlObserver& LiveView::control_observer_for(const std::string& panel, 
   return impl_->panel(panel, max_trials);
 }
 
-void LiveView::finish(const std::string& panel) {
+void LiveView::finish(const std::string& panel, const std::string& note) {
   std::lock_guard lk(impl_->panels_mu);
   for (auto& p : impl_->panels) {
-    if (p->name == panel) p->done.store(true, std::memory_order_release);
+    // the lock orders finish() calls; the sampler reads the note only once it sees done
+    if (p->name != panel || p->done.load(std::memory_order_acquire)) continue;
+    p->note = note;
+    p->done.store(true, std::memory_order_release);
   }
 }
 

@@ -56,8 +56,9 @@ class LiveView {
   experiment::RunObserver& observer_for(const std::string& panel, int max_trials = 0);
   envs::ControlObserver& control_observer_for(const std::string& panel, int max_trials = 0);
 
-  /// Marks the panel's run as ended; the page says so. Destruction marks every panel.
-  void finish(const std::string& panel);
+  /// Marks the panel's run as ended; the page says so, with `note` ("stop rule met", ...)
+  /// when given. Only the first call for a panel counts. Destruction marks every panel.
+  void finish(const std::string& panel, const std::string& note = "");
 
   /// Event streams open now.
   int clients() const;
