@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "vrl/experiment/study.h"
+#include "vrl/viewer/study_view.h"
 
 namespace vrl::cli {
 namespace {
@@ -82,6 +83,11 @@ struct StudyArgs {
   int jobs = 0;
   int max_trials = 0;
   bool quiet = false;
+  viewer::ViewFlags view = [] {
+    viewer::ViewFlags f;
+    f.speed = 0.0;  // a study is unpaced while viewed unless asked: paced, an hour becomes days
+    return f;
+  }();
 };
 
 int run_study(const StudyArgs& a) {
@@ -100,6 +106,8 @@ int run_study(const StudyArgs& a) {
       return progress.observer_for(c, s, st);
     };
   }
+  // the live view, built only with --view, after the progress line so both get every event
+  viewer::StudyView view(a.view, base, opt);
   const auto table = experiment::run_table1(base, opt);
   progress.finish();
   std::printf("Table 1: trials on the real task (median, range; paper)\n");
@@ -127,6 +135,16 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)");
   t1->add_option("--max-trials", a->max_trials, "trial cap per stage");
   t1->add_flag("--quiet", a->quiet, "no progress line");
+  t1->add_flag("--view", a->view.view,
+               "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
+               "a chain's stages side by side");
+  t1->add_option("--view-host", a->view.host, "address the view binds (default 127.0.0.1)");
+  t1->add_option("--view-port", a->view.port, "port of the view (default 0: a free one)");
+  t1->add_option("--view-speed", a->view.speed,
+                 "with --view, hold every running stage to X times real time, for short demos "
+                 "(default 0: unpaced, so the study takes as long as without the view; a chain "
+                 "simulates 12-17 h, so 1x would take days; the page then samples each running "
+                 "pendulum's newest state 50 times a second)");
   out.push_back({t1, [a] { return run_study(*a); }});
 }
 
