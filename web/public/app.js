@@ -42,15 +42,50 @@
     };
   }
 
+  // A study names its panels "condition/seedN/stage": the panels of one chain (the part
+  // before the last '/') share a row, so its simulation or virtual stage sits beside its real one.
+  function splitName(name) {
+    const i = name.lastIndexOf('/');
+    return i < 0 ? { chain: '', stage: name } : { chain: name.slice(0, i), stage: name.slice(i + 1) };
+  }
+  const chainLabel = (chain) => chain.replace(/\/seed(\d+)$/, ' · seed $1').replace(/_/g, ' ');
+
+  const groups = new Map();  // chain -> { name, node, body, panels }
+  function group(chain) {
+    if (!groups.has(chain)) {
+      const node = document.createElement('section');
+      node.className = 'group';
+      node.dataset.chain = chain;
+      if (chain) {
+        const h = document.createElement('h2');
+        h.className = 'chain';
+        h.textContent = chainLabel(chain);
+        node.appendChild(h);
+      }
+      const body = document.createElement('div');
+      body.className = 'group-panels';
+      node.appendChild(body);
+      $('panels').appendChild(node);
+      groups.set(chain, { name: chain, node, body, panels: [], shown: true });
+      view.groups = [...groups.keys()];
+    }
+    return groups.get(chain);
+  }
+
   class PanelView {
     constructor(name, scene) {
       this.name = name;
       this.scene = scene;
+      const { chain, stage } = splitName(name);
+      this.group = group(chain);
+      this.group.panels.push(this);
       const node = $('panel-template').content.firstElementChild.cloneNode(true);
       node.dataset.panel = name;
-      node.querySelector('.name').textContent = name;
-      $('panels').appendChild(node);
+      node.querySelector('.name').textContent = stage;
+      this.badge = node.querySelector('.badge');
+      this.group.body.appendChild(node);
       this.node = node;
+      this.note = null;
       this.canvas = node.querySelector('canvas.scene');
       this.ctx = this.canvas.getContext('2d');
       this.readout = node.querySelector('.readout');
@@ -65,8 +100,45 @@
       this.dirtyScene = true;
       this.dirtyHand = false;
       this.dirtyTrials = false;
-      this.stats = view.panels[name] = { theta_drawn: null, draws: 0, trials_plotted: 0, hand_points: 0, trial: null };
+      this.stats = view.panels[name] = { theta_drawn: null, draws: 0, trials_plotted: 0, hand_points: 0, trial: null,
+        state: 'waiting', states: ['waiting'], note: null, visible: true };
       this.makeCharts();
+      if (typeof ResizeObserver !== 'undefined') {
+        new ResizeObserver((es) => this.resize(es[es.length - 1].contentRect.width + 24)).observe(node);
+      }
+    }
+
+    // waiting (not started), running, finished, or not run (the study ended first)
+    state() {
+      const started = this.progress !== null || this.latest !== null;
+      if (this.done) return started ? 'finished' : 'not run';
+      return started ? 'running' : 'waiting';
+    }
+
+    // the badge beside the stage's name and the panel's outline say how far it is
+    markState() {
+      const st = this.state();
+      if (st === this.stats.state && this.badgeTrial === (this.progress && this.progress.trials)) return;
+      if (st !== this.stats.state) this.stats.states.push(st);
+      this.stats.state = st;
+      this.badgeTrial = this.progress && this.progress.trials;
+      this.node.classList.remove('state-waiting', 'state-running', 'state-finished', 'state-not-run');
+      this.node.classList.add('state-' + st.replace(' ', '-'));
+      const trials = this.progress ? this.progress.trials : 0;
+      this.badge.textContent = st === 'running' ? `running · ${trials} trials done`
+        : st === 'finished' ? `finished · ${this.note || `${trials} trials`}` : st;
+    }
+
+    // the charts follow the panel's width: panels join a chain's row, and hidden ones are shown
+    resize(panelWidth) {
+      if (!this.handChart || panelWidth <= 0) return;
+      const width = Math.max(360, Math.floor(panelWidth) - 24);
+      if (width === this.chartWidth) return;
+      this.chartWidth = width;
+      for (const c of [this.handChart, this.holdChart, this.learnChart]) c.setSize({ width, height: 190 });
+      this.dirtyScene = this.dirtyHand = true;
+      this.dirtyTrials = this.trials.x.length > 0;
+      this.lastTrialsDraw = 0;
     }
 
     makeCharts() {
@@ -138,6 +210,7 @@
     onFrame(p) {
       if (p.progress) this.progress = p.progress;
       this.done = p.done;
+      if (p.note) this.note = this.stats.note = p.note;
       const h = this.hand;
       let gap = p.skipped > 0;
       for (const [trial, t, xc, xm, th] of p.samples) {
@@ -358,8 +431,91 @@
     return panels.get(name);
   }
 
+  // which chains are shown: 'running' (those under way: a stage started, one not finished;
+  // the last ones when none is), 'all', or one chain by name. With many chains in parallel this keeps the page to
+  // the few that move; the overview above lists every stage with its state.
+  let showMode = 'running';
+  let lastRunning = null;
+  function applyFilter() {
+    const list = [...groups.values()];
+    let shown;
+    if (list.length <= 1 || showMode === 'all') {
+      shown = new Set(list.map((g) => g.name));
+    } else if (showMode === 'running') {
+      const underWay = (g) => {
+        const st = g.panels.map((p) => p.state());
+        return st.some((x) => x !== 'waiting') && st.some((x) => x === 'waiting' || x === 'running');
+      };
+      const running = list.filter(underWay).map((g) => g.name);
+      if (running.length) lastRunning = running;
+      shown = new Set(lastRunning || list.map((g) => g.name));
+    } else {
+      shown = new Set([showMode]);
+    }
+    for (const g of list) {
+      const on = shown.has(g.name);
+      if (on === g.shown) continue;
+      g.shown = on;
+      g.node.hidden = !on;
+      for (const p of g.panels) {
+        p.stats.visible = on;
+        // redrawn when shown (the resize observer sizes the charts)
+        if (on) p.dirtyScene = p.dirtyHand = p.dirtyTrials = true;
+      }
+    }
+    view.show = showMode;
+  }
+
+  // the overview: every chain with a chip per stage; a click on a chain shows it alone
+  function updateOverview() {
+    const list = [...groups.values()];
+    for (const p of panels.values()) p.markState();
+    if (list.length <= 1) return;
+    const ov = $('overview');
+    ov.hidden = false;
+    const sel = $('show');
+    for (const g of list) {
+      if (!sel.querySelector(`option[value="${CSS.escape(g.name)}"]`)) {
+        const o = document.createElement('option');
+        o.value = g.name;
+        o.textContent = chainLabel(g.name);
+        sel.appendChild(o);
+      }
+      let row = ov.querySelector(`.chain-row[data-chain="${CSS.escape(g.name)}"]`);
+      if (!row) {
+        row = document.createElement('div');
+        row.className = 'chain-row';
+        row.dataset.chain = g.name;
+        const b = document.createElement('button');
+        b.type = 'button';
+        b.textContent = chainLabel(g.name);
+        b.addEventListener('click', () => { sel.value = showMode = g.name; applyFilter(); });
+        row.appendChild(b);
+        $('chains').appendChild(row);
+      }
+      const chips = g.panels.map((p) => {
+        const st = p.state();
+        const n = p.progress ? p.progress.trials : 0;
+        const what = st === 'running' ? `trial ${n + 1}` : st === 'finished' ? `${n} trials${p.progress && p.progress.reached ? ' ✓' : ''}` : st;
+        return `<span class="chip state-${st.replace(' ', '-')}" title="${(p.note || st).replace(/[&"<]/g, (c) => `&#${c.charCodeAt(0)};`)}">${splitName(p.name).stage}: ${what}</span>`;
+      }).join('');
+      if (row.dataset.chips !== chips) {
+        row.dataset.chips = chips;
+        row.querySelectorAll('.chip').forEach((c) => c.remove());
+        row.insertAdjacentHTML('beforeend', chips);
+      }
+    }
+    applyFilter();
+  }
+
+  let lastOverview = 0;
   function loop(now) {
-    for (const p of panels.values()) p.render(now);
+    if (now - lastOverview > 250) {
+      updateOverview();
+      lastOverview = now;
+    }
+    // hidden panels keep their data but are not drawn
+    for (const p of panels.values()) if (p.group.shown) p.render(now);
     requestAnimationFrame(loop);
   }
 
@@ -487,6 +643,7 @@
     if (info.scene) scene = info.scene;
     $('title').textContent = info.title || 'vrl';
     document.title = info.title || 'vrl view';
+    $('show').addEventListener('change', (e) => { showMode = e.target.value; applyFilter(); });
     requestAnimationFrame(loop);
     if (info.mode === 'replay') await startReplay(info);
     else startLive(info);

@@ -21,7 +21,10 @@ if(VRL_BUILD_TESTS)
              --screenshot ${CMAKE_BINARY_DIR}/viewer-screenshot.png)
     add_test(NAME viewer.load COMMAND ${NODE} ${web}/test/load.test.mjs
              --vrl $<TARGET_FILE:vrl> --out ${CMAKE_BINARY_DIR}/viewer-load)
-    set_tests_properties(viewer.browser viewer.load PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+    add_test(NAME viewer.browser_study COMMAND ${NODE} ${web}/test/study.test.mjs
+             --vrl $<TARGET_FILE:vrl> --out ${CMAKE_BINARY_DIR}/viewer-study-test
+             --screenshot ${CMAKE_BINARY_DIR}/viewer-study-screenshot.png)
+    set_tests_properties(viewer.browser viewer.load viewer.browser_study PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
   else()
     message(WARNING "node not found: the viewer's browser tests are not registered (run scripts/setup.sh)")
   endif()
