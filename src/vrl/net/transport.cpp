@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -17,6 +18,19 @@ namespace {
 // libzmq's hard cap, above the decoder's limit so that oversized frames reach the decoder and
 // are counted; anything beyond this closes the connection inside libzmq
 std::int64_t hard_cap(std::size_t max_bytes) { return static_cast<std::int64_t>(4 * max_bytes + 1024); }
+
+// Waits for input on `s`: 1 when there is some, 0 on timeout, -1 when a signal (Ctrl-C, SIGTERM)
+// interrupted the wait. A signal must not end a node by an exception: the caller checks its stop
+// flag and goes to its safe state.
+int poll_in(zmq::socket_t& s, std::chrono::milliseconds ms) {
+  zmq::pollitem_t item{s.handle(), 0, ZMQ_POLLIN, 0};
+  try {
+    return zmq::poll(&item, 1, ms) > 0 ? 1 : 0;
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EINTR) return -1;
+    throw;
+  }
+}
 
 std::chrono::milliseconds to_ms(double s) {
   return std::chrono::milliseconds(s <= 0.0 ? 0 : static_cast<long>(s * 1000.0 + 0.999));
@@ -134,8 +148,7 @@ Authenticator::~Authenticator() {
 
 void Authenticator::run() {
   while (!quit_.load()) {
-    zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
-    if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) == 0) continue;
+    if (poll_in(sock_, std::chrono::milliseconds(50)) <= 0) continue;
     // a ZAP request: version, id, domain, address, identity, mechanism, credentials
     std::vector<zmq::message_t> parts;
     do {
@@ -206,8 +219,7 @@ Server::Server(zmq::context_t& ctx, const std::string& host, int port, const Ser
 Server::~Server() = default;
 
 bool Server::receive(double timeout_s) {
-  zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, to_ms(timeout_s)) == 0) return false;
+  if (poll_in(sock_, to_ms(timeout_s)) <= 0) return false;
   // [identity][empty][payload] from DEALER/REQ clients; [identity][payload] also accepted
   zmq::message_t* slots[3] = {&id_, &mid_, &payload_};
   int parts = 0;
@@ -287,8 +299,10 @@ const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
   zmq::message_t msg;
   for (;;) {
     const double left = deadline - monotonic_s();
-    zmq::pollitem_t item{sock_.handle(), 0, ZMQ_POLLIN, 0};
-    if (left <= 0.0 || zmq::poll(&item, 1, to_ms(left)) == 0) return nullptr;
+    if (left <= 0.0) return nullptr;
+    const int ready = poll_in(sock_, to_ms(left));
+    if (ready < 0) continue;  // a signal: the reply may still come, until the deadline
+    if (ready == 0) return nullptr;
     bool got = false;
     bool more = true;
     while (more) {

@@ -8,6 +8,7 @@
   stall VRL   SIGSTOP of a node mid-run: safe stop, then the run resumes after SIGCONT
   curve VRL   a client without an allowed CURVE key gets nothing
   bridge VRL  the Python device bridge of examples/ plays the device of a run
+  sigint VRL  Ctrl-C (SIGINT) or SIGTERM ends a node cleanly: its safe state first, exit 0
   trackerbridge VRL  the Python tracker bridge of examples/ plays the tracker of a real-stage run
 """
 import json
@@ -230,6 +231,26 @@ def case_bridge(vrl, tmp):
         bridge.terminate()
         bridge.wait(timeout=10)
     print("the Python device bridge played the device for 10 trials")
+
+
+def case_sigint(vrl, tmp):
+    for role, sig in (("robot", signal.SIGINT), ("tracker", signal.SIGINT), ("device", signal.SIGTERM)):
+        log = os.path.join(tmp, f"{role}.log")
+        node = subprocess.Popen([vrl, "node", role, "--port", "0"], stdout=subprocess.PIPE, stderr=open(log, "w"),
+                                text=True)
+        try:
+            if not node.stdout.readline().startswith(f"vrl-node: ready {role} "):
+                fail(f"the {role} node did not announce itself")
+            time.sleep(0.2)  # inside its serve loop's poll
+            node.send_signal(sig)
+            rc = node.wait(timeout=10)
+        finally:
+            if node.poll() is None:
+                node.kill()
+        text = open(log).read()
+        if rc != 0 or "stop requested: the node is shutting down" not in text or "exit:" not in text:
+            fail(f"the {role} node did not end cleanly on signal {sig} (exit {rc}):\n{text}")
+    print("robot and tracker on SIGINT, device on SIGTERM: safe state, exit 0")
 
 
 def case_trackerbridge(vrl, tmp):
