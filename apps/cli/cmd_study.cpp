@@ -30,6 +30,16 @@ class StudyProgress {
     return &observers_.back();
   }
 
+  // a stage taken from an earlier run counts as done without a trial to report
+  void resumed(const std::string& cond, int seed, const std::string& stage, bool say) {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++done_;
+    ++resumed_;
+    if (say && !tty_) std::fprintf(stderr, "[study] %s/s%d/%s: finished in an earlier run, reused\n", cond.c_str(), seed, stage.c_str());
+  }
+
+  int resumed_count() const { return resumed_; }
+
   void finish() {
     std::lock_guard<std::mutex> lock(mu_);
     if (tty_) std::fprintf(stderr, "\n");
@@ -71,6 +81,7 @@ class StudyProgress {
   std::deque<Obs> observers_;
   std::map<std::string, std::pair<int, double>> running_;
   int done_ = 0;
+  int resumed_ = 0;
   std::chrono::steady_clock::time_point last_{};
 };
 
@@ -83,6 +94,7 @@ struct StudyArgs {
   int jobs = 0;
   int max_trials = 0;
   bool quiet = false;
+  bool resume = false;
   viewer::ViewFlags view = [] {
     viewer::ViewFlags f;
     f.speed = 0.0;  // a study is unpaced while viewed unless asked: paced, an hour becomes days
@@ -101,15 +113,22 @@ int run_study(const StudyArgs& a) {
   opt.first_seed = a.first_seed;
   opt.jobs = a.jobs;
   opt.stop = &g_stop;
+  opt.resume = a.resume;
   if (!a.quiet) {
     opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
       return progress.observer_for(c, s, st);
     };
   }
+  opt.on_stage_end = [&](const experiment::StageResult& r) {
+    if (r.resumed) progress.resumed(r.condition, r.seed, r.stage, !a.quiet);
+  };
   // the live view, built only with --view, after the progress line so both get every event
   viewer::StudyView view(a.view, base, opt);
   const auto table = experiment::run_table1(base, opt);
   progress.finish();
+  if (progress.resumed_count() > 0) {
+    std::printf("%d stages were finished in an earlier run and reused (--resume)\n", progress.resumed_count());
+  }
   std::printf("Table 1: trials on the real task (median, range; paper)\n");
   for (const auto& row : table["conditions"]) {
     std::printf("  %-18s %s  median %s  range %s-%s  (paper %s)\n", row["name"].get<std::string>().c_str(),
@@ -135,6 +154,10 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)");
   t1->add_option("--max-trials", a->max_trials, "trial cap per stage");
   t1->add_flag("--quiet", a->quiet, "no progress line");
+  t1->add_flag("--resume", a->resume,
+               "reuse every stage whose folder under --out holds a finished run of the same settings "
+               "and initial model (after a crash or Ctrl-C, or to add seeds to a finished study); "
+               "an unfinished stage starts again from its first trial");
   t1->add_flag("--view", a->view.view,
                "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
                "a chain's stages side by side");

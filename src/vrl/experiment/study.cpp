@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "vrl/core/check.h"
@@ -34,6 +36,47 @@ double median(std::vector<double> v) {
 
 fs::path stage_dir(const fs::path& root, const std::string& cond, int seed, const std::string& stage) {
   return root / "runs" / cond / fmt::format("seed{}", seed) / stage;
+}
+
+bool same_path(const std::string& a, const std::string& b) {
+  if (a.empty() || b.empty()) return a == b;
+  std::error_code ea, eb;
+  const auto ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
+  return !ea && !eb && ca == cb;
+}
+
+// the stage's earlier run, when its folder holds a finished one of this config and initial model
+std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, const std::string& init) {
+  std::error_code ec;
+  for (const char* f : {"summary.json", "config.toml", "model.vrlm"}) {
+    if (!fs::exists(dir / f, ec)) return std::nullopt;
+  }
+  nlohmann::json j;
+  try {
+    std::ifstream f(dir / "summary.json");
+    j = nlohmann::json::parse(f);
+    // compared as resolved, so that a setting added since keeps its default on both sides
+    if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
+    if (j.at("interrupted").get<bool>()) return std::nullopt;
+    const auto& im = j.at("init_model");
+    if (!same_path(im.is_object() ? im.at("path").get<std::string>() : "", init)) return std::nullopt;
+    RunSummary s;
+    s.reached = j.at("reached").get<bool>();
+    s.trials = j.at("trials").get<int>();
+    s.first_success = j.at("first_success").is_null() ? 0 : j.at("first_success").get<int>();
+    s.units_critic = j.at("units_critic").get<int>();
+    s.units_actor = j.at("units_actor").get<int>();
+    s.unit_cap_reached = j.at("unit_cap_reached").get<bool>();
+    s.steps = j.at("steps").get<std::int64_t>();
+    s.best_hold_s = j.at("best_hold_s").get<double>();
+    s.faults = j.at("faults").get<int>();
+    s.aborted = j.at("aborted").is_null() ? "" : j.at("aborted").get<std::string>();
+    s.wall_s = j.at("wall_s").get<double>();
+    return s;
+  } catch (const std::exception&) {
+    // an unreadable or foreign folder is not reused: the stage runs again and replaces it
+    return std::nullopt;
+  }
 }
 
 bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
@@ -181,12 +224,24 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
       }
       try {
         std::string init;
+        bool ran = false;  // a stage that ran makes every later stage of its chain run too
         for (const auto& stage : chain.cond.stages) {
           if (opt.stop != nullptr && opt.stop->load()) return;
           Config c = base;
           c.run.env = stage;
           c.run.seed = chain.seed;
           const auto dir = stage_dir(root, chain.cond.name, chain.seed, stage);
+          if (opt.resume && !ran) {
+            if (auto done = finished_run(dir, c, init)) {
+              StageResult result{chain.cond.name, stage, dir.string(), chain.seed, *done, true};
+              init = (dir / "model.vrlm").string();
+              if (opt.on_stage_end) opt.on_stage_end(result);
+              std::lock_guard<std::mutex> lock(mu);
+              results.push_back(std::move(result));
+              continue;
+            }
+          }
+          ran = true;
           auto env = make_env(c);
           RunOptions ro;
           ro.out_dir = dir.string();
@@ -207,17 +262,34 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
       }
     }
   };
+  const auto t_start = std::chrono::steady_clock::now();
   const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::thread> pool;
   for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (!first_error.empty()) throw core::InputError("study: " + first_error);
-  if (opt.stop != nullptr && opt.stop->load()) throw core::InputError("study: interrupted; finished runs are kept under " + (root / "runs").string());
+  if (opt.stop != nullptr && opt.stop->load()) throw core::InputError("study: interrupted; finished runs are kept under " + (root / "runs").string() +
+                           "; the same command with --resume continues from them");
 
   std::sort(results.begin(), results.end(), [](const StageResult& a, const StageResult& b) {
     return std::tie(a.condition, a.seed, a.stage) < std::tie(b.condition, b.seed, b.stage);
   });
-  const auto table = make_table1(results, base, opt.seeds);
+  auto table = make_table1(results, base, opt.seeds);
+  // where the time went: this invocation's wall time and every stage's own (resumed ones
+  // keep the wall time of the run that made them)
+  const double study_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  double stage_sum_s = 0.0;
+  int resumed = 0;
+  nlohmann::json stage_times = nlohmann::json::array();
+  for (const auto& r : results) {
+    stage_sum_s += r.summary.wall_s;
+    resumed += r.resumed ? 1 : 0;
+    stage_times.push_back({{"condition", r.condition}, {"seed", r.seed}, {"stage", r.stage},
+                           {"trials", r.summary.trials}, {"steps", r.summary.steps},
+                           {"wall_s", r.summary.wall_s}, {"resumed", r.resumed}});
+  }
+  table["time"] = {{"wall_s", study_wall_s}, {"jobs", jobs}, {"stage_wall_s_sum", stage_sum_s},
+                   {"stages_resumed", resumed}, {"stages", stage_times}};
   write_file(root / "table1.json", table.dump(2) + "\n");
 
   // csv and markdown renderings of the same table
@@ -266,6 +338,17 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     if (row.contains("first_stage_trials")) page += fmt::format("- {}: {}\n", row["name"].get<std::string>(), row["first_stage_trials"].dump());
   }
   page += "\n" + plot_note + "\n\n";
+  page += fmt::format("## Time\n\nThis run of the study took {:.0f} s of wall time on {} worker threads{}. "
+                      "The stages' own wall times sum to {:.0f} s. Per stage, in trials, control steps "
+                      "(20 ms each) and seconds:\n\n| condition | seed | stage | trials | steps | wall [s] |\n|---|---|---|---|---|---|\n",
+                      study_wall_s, jobs,
+                      resumed > 0 ? fmt::format(" ({} stages were taken from an earlier run)", resumed) : "",
+                      stage_sum_s);
+  for (const auto& r : results) {
+    page += fmt::format("| {} | {} | {} | {} | {} | {:.1f}{} |\n", r.condition, r.seed, r.stage, r.summary.trials,
+                        r.summary.steps, r.summary.wall_s, r.resumed ? " (earlier run)" : "");
+  }
+  page += "\n";
   for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
   page += "## Settings\n\n```toml\n" + to_toml(base) + "```\n";
   write_file(root / "index.md", page);

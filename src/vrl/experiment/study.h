@@ -29,6 +29,7 @@ struct StageResult {
   std::string condition, stage, dir;
   int seed = 0;
   RunSummary summary;
+  bool resumed = false;  ///< taken from a finished run in its folder (StudyOptions::resume)
 };
 
 struct StudyOptions {
@@ -37,6 +38,11 @@ struct StudyOptions {
   int first_seed = 1;
   int jobs = 0;  ///< parallel runs; 0 = one per core
   const std::atomic<bool>* stop = nullptr;
+  /// Reuse a stage whose folder already holds a finished run (summary.json, not interrupted)
+  /// of the same resolved config and the same initial model, instead of running it again.
+  /// A study that crashed or was stopped then continues where it was, and a finished study
+  /// grows by more seeds. Once a stage of a chain runs, the later stages run too.
+  bool resume = false;
   // The hooks below may be empty. Each is called from the worker thread that runs the stage,
   // outside the step loop, so they may allocate; a stage's observers are then fed from that
   // thread only. Chains run in parallel, so hooks for different stages run at the same time.
@@ -46,7 +52,8 @@ struct StudyOptions {
   /// A stage's control-period observer (the live view's pendulum, pacing), ditto.
   std::function<envs::ControlObserver*(const std::string& condition, int seed, const std::string& stage)>
       control_observer_for;
-  /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted).
+  /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
+  /// or, with resume, when a finished stage has been taken from its folder.
   std::function<void(const StageResult&)> on_stage_end;
 };
 

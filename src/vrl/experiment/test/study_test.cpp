@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 
 #include "vrl/core/check.h"
 
@@ -49,6 +51,66 @@ TEST(Study, ShortTable1RunsEndToEnd) {
   const auto real = slurp(dir / "runs/virtual_then_real/seed1/real/summary.json");
   EXPECT_THAT(real, ::testing::HasSubstr("runs/virtual_then_real/seed1/virtual/model.vrlm"));
   EXPECT_THAT(slurp(dir / "table1.md"), ::testing::HasSubstr("| real_only | 4 (cap), 4 (cap) | 4.0 |"));
+  fs::remove_all(dir);
+}
+
+// --resume: finished stages are taken from their folders untouched; a missing, interrupted or
+// differently configured stage runs again, and so does every later stage of its chain
+TEST(Study, ResumeReusesFinishedStagesAndRunsTheRest) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_resume_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  Config c;
+  c.run.max_trials = 3;
+  c.run.trace_seconds = 1.0;
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 2;
+  run_table1(c, o);
+  const auto sim_trials = dir / "runs/sim_then_real/seed1/sim/trials.csv";
+  const auto before = slurp(sim_trials);
+  const auto real_only = dir / "runs/real_only/seed1/real/summary.json";
+  const auto real_only_before = slurp(real_only);
+
+  // the virtual stage of seed 1 was interrupted, and seed 2 is new
+  const auto vsum = dir / "runs/virtual_then_real/seed1/virtual/summary.json";
+  auto text = slurp(vsum);
+  const std::string was = "\"interrupted\": false";
+  const auto at = text.find(was);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, was.size(), "\"interrupted\": true");
+  std::ofstream(vsum, std::ios::trunc) << text;
+
+  std::mutex mu;
+  std::map<std::string, bool> resumed;
+  o.seeds = 2;
+  o.resume = true;
+  o.on_stage_end = [&](const StageResult& r) {
+    std::lock_guard<std::mutex> lock(mu);
+    resumed[r.condition + "/" + std::to_string(r.seed) + "/" + r.stage] = r.resumed;
+  };
+  const auto table = run_table1(c, o);
+  ASSERT_EQ(resumed.size(), 10u);
+  EXPECT_TRUE(resumed["real_only/1/real"]);
+  EXPECT_TRUE(resumed["sim_then_real/1/sim"]);
+  EXPECT_TRUE(resumed["sim_then_real/1/real"]);
+  EXPECT_FALSE(resumed["virtual_then_real/1/virtual"]);
+  EXPECT_FALSE(resumed["virtual_then_real/1/real"]);  // its initial model was made again
+  for (const char* k : {"real_only/2/real", "sim_then_real/2/sim", "virtual_then_real/2/virtual"}) {
+    EXPECT_FALSE(resumed[k]) << k;
+  }
+  EXPECT_EQ(slurp(sim_trials), before);
+  EXPECT_EQ(slurp(real_only), real_only_before);
+  EXPECT_EQ(table["conditions"][0]["trials"].size(), 2u);
+  EXPECT_EQ(table["time"]["stages_resumed"], 3);
+  EXPECT_EQ(table["time"]["stages"].size(), 10u);
+  EXPECT_THAT(slurp(dir / "index.md"), ::testing::HasSubstr("3 stages were taken from an earlier run"));
+
+  // other settings: nothing is reused
+  c.learner.alpha = 0.25;
+  resumed.clear();
+  run_table1(c, o);
+  for (const auto& [k, r] : resumed) EXPECT_FALSE(r) << k;
   fs::remove_all(dir);
 }
 
