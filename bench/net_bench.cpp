@@ -61,7 +61,7 @@ void BM_LockstepPeriod(benchmark::State& state) {
   auto c = experiment::load_config("", {"run.env=\"virtual\""});
   net::NodeThread robot(net::pb::ROBOT, c.net), device(net::pb::DEVICE, c.net), virt(net::pb::VIRTUAL, c.net);
   net::RemoteOptions o;
-  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint()};
+  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint(), /*tracker=*/""};
   net::RemoteEnv env(c, o);
   core::Rng rng(1);
   env.reset(rng);
@@ -178,7 +178,7 @@ void BM_RealtimeLoop(benchmark::State& state) {
   auto c = experiment::load_config("", {"run.env=\"virtual\"", "net.clock=\"realtime\""});
   net::NodeThread robot(net::pb::ROBOT, c.net), device(net::pb::DEVICE, c.net), virt(net::pb::VIRTUAL, c.net);
   net::RemoteOptions o;
-  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint()};
+  o.endpoints = {robot.endpoint(), device.endpoint(), virt.endpoint(), /*tracker=*/""};
   net::Spread late, cycle, lat;
   std::uint64_t overruns = 0;
   for (auto _ : state) {
