@@ -38,15 +38,24 @@ fs::path stage_dir(const fs::path& root, const std::string& cond, int seed, cons
   return root / "runs" / cond / fmt::format("seed{}", seed) / stage;
 }
 
-bool same_path(const std::string& a, const std::string& b) {
-  if (a.empty() || b.empty()) return a == b;
+// the recorded initial model is the expected one: the same file, or the same stage's model of a
+// study folder that has been moved or copied (paths are recorded as given)
+bool same_init(const std::string& recorded, const std::string& expected, const fs::path& root) {
+  if (recorded.empty() || expected.empty()) return recorded == expected;
   std::error_code ea, eb;
-  const auto ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
-  return !ea && !eb && ca == cb;
+  if (fs::weakly_canonical(recorded, ea) == fs::weakly_canonical(expected, eb) && !ea && !eb) return true;
+  const auto rel = fs::path(expected).lexically_relative(root);
+  const fs::path rec(recorded);
+  auto r = rec.end(), e = rel.end();
+  while (e != rel.begin()) {
+    if (r == rec.begin() || *--r != *--e) return false;
+  }
+  return !rel.empty();
 }
 
 // the stage's earlier run, when its folder holds a finished one of this config and initial model
-std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, const std::string& init) {
+std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, const std::string& init,
+                                       const fs::path& root) {
   std::error_code ec;
   for (const char* f : {"summary.json", "config.toml", "model.vrlm"}) {
     if (!fs::exists(dir / f, ec)) return std::nullopt;
@@ -59,7 +68,7 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, con
     if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
     if (j.at("interrupted").get<bool>()) return std::nullopt;
     const auto& im = j.at("init_model");
-    if (!same_path(im.is_object() ? im.at("path").get<std::string>() : "", init)) return std::nullopt;
+    if (!same_init(im.is_object() ? im.at("path").get<std::string>() : "", init, root)) return std::nullopt;
     RunSummary s;
     s.reached = j.at("reached").get<bool>();
     s.trials = j.at("trials").get<int>();
@@ -232,7 +241,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
           c.run.seed = chain.seed;
           const auto dir = stage_dir(root, chain.cond.name, chain.seed, stage);
           if (opt.resume && !ran) {
-            if (auto done = finished_run(dir, c, init)) {
+            if (auto done = finished_run(dir, c, init, root)) {
               StageResult result{chain.cond.name, stage, dir.string(), chain.seed, *done, true};
               init = (dir / "model.vrlm").string();
               if (opt.on_stage_end) opt.on_stage_end(result);

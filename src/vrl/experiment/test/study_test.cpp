@@ -106,6 +106,18 @@ TEST(Study, ResumeReusesFinishedStagesAndRunsTheRest) {
   EXPECT_EQ(table["time"]["stages"].size(), 10u);
   EXPECT_THAT(slurp(dir / "index.md"), ::testing::HasSubstr("3 stages were taken from an earlier run"));
 
+  // a copied study folder resumes from itself (recorded paths name the original folder)
+  const auto copy = fs::path(dir.string() + "_copy");
+  fs::remove_all(copy);
+  fs::copy(dir, copy, fs::copy_options::recursive);
+  resumed.clear();
+  o.out_dir = copy.string() + "/";
+  run_table1(c, o);
+  ASSERT_EQ(resumed.size(), 10u);
+  for (const auto& [k, r] : resumed) EXPECT_TRUE(r) << k;
+  fs::remove_all(copy);
+  o.out_dir = dir.string();
+
   // other settings: nothing is reused
   c.learner.alpha = 0.25;
   resumed.clear();
