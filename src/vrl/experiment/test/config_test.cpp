@@ -31,6 +31,26 @@ TEST(Config, FastConfigLoads) {
   EXPECT_NO_THROW(load_config(VRL_SOURCE_DIR "/configs/fast.toml", {}));
 }
 
+// near-ideal.toml changes the arm's servo and the tracker only: the learner is the paper's
+TEST(Config, NearIdealConfigChangesOnlyTheHardware) {
+  const auto c = load_config(VRL_SOURCE_DIR "/configs/near-ideal.toml", {});
+  EXPECT_EQ(c.hardware.arm.servo.bandwidth_hz, 30.0);
+  EXPECT_EQ(c.hardware.arm.servo.command_delay_s, 0.0);
+  EXPECT_EQ(c.hardware.tracker.rate_hz, 1000.0);
+  EXPECT_EQ(c.hardware.tracker.latency_s, 0.0);
+  EXPECT_EQ(c.hardware.tracker.noise_std_m, 0.0);
+  EXPECT_EQ(c.hardware.tracker.dropout_prob, 0.0);
+  auto back = c;
+  const Config defaults;
+  back.hardware.arm.servo.bandwidth_hz = defaults.hardware.arm.servo.bandwidth_hz;
+  back.hardware.arm.servo.command_delay_s = defaults.hardware.arm.servo.command_delay_s;
+  back.hardware.tracker.rate_hz = defaults.hardware.tracker.rate_hz;
+  back.hardware.tracker.latency_s = defaults.hardware.tracker.latency_s;
+  back.hardware.tracker.noise_std_m = defaults.hardware.tracker.noise_std_m;
+  back.hardware.tracker.dropout_prob = defaults.hardware.tracker.dropout_prob;
+  EXPECT_EQ(to_toml(back), to_toml(defaults));
+}
+
 TEST(Config, RoundTripsThroughItsOwnToml) {
   auto c = load_config("", {"learner.gamma=0.97", "run.env=\"sim\"", "learner.trace_timing=printed"});
   const auto path = write_temp("rt.toml", to_toml(c));
