@@ -101,7 +101,8 @@ void write_figures(const fs::path& root, const std::vector<Condition>& conds, in
     std::string gp;
     for (const char* term : {"pngcairo size 1000,620 font 'sans,11'", "svg size 1000,620 font 'sans,11'"}) {
       const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
-      gp += fmt::format("set terminal {}\nset output {}\n{}\nunset output\n", term,
+      // noenhanced: condition names hold underscores, which gnuplot would read as subscripts
+      gp += fmt::format("set terminal {} noenhanced\nset output {}\n{}\nunset output\n", term,
                         quote(fig / (name + "." + ext)), body);
     }
     write_file(fig / (name + ".gp"), "set datafile separator ','\n" + gp);
@@ -134,7 +135,7 @@ void write_figures(const fs::path& root, const std::vector<Condition>& conds, in
              curves("virtual", false));
   script("fig8_real_learning",
          "set title 'Learning on the real task (Fig. 8): every seed'\nset xlabel 'trial on the real task'\n"
-         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset logscale x\nset key top left\nset grid\nplot " +
+         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset logscale x\nset key center right box opaque\nset grid\nplot " +
              curves("", true));
   const auto trace = [&](const std::string& name, const std::string& title, const fs::path& csv) {
     script(name, fmt::format(
