@@ -16,5 +16,12 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.bad_model COMMAND ${expect} "model file '.*not_a_model.vrlm': not a vrl model file" $<TARGET_FILE:vrl> learn --init ${data}/not_a_model.vrlm --out ${out}/f)
   add_test(NAME cli.unwritable_out COMMAND ${expect} "output folder '.*/sub': cannot create it" $<TARGET_FILE:vrl> learn --max-trials 1 --out ${data}/unknown_key.toml/sub)
   add_test(NAME cli.study_view_speed COMMAND ${expect} "--view-speed must be >= 0 \\(got -1\\)" $<TARGET_FILE:vrl> study table1 --view --view-speed -1 --out ${out}/h)
+  add_test(NAME cli.learn_view_speed COMMAND ${expect} "--view-speed must be >= 0 \\(got -1\\)" $<TARGET_FILE:vrl> learn --view --view-speed -1 --out ${out}/i)
+  # the networked set's view: nothing to show without a learner, no pacing on the realtime clock,
+  # and no pace so slow that the robot's watchdog stops the arm between set points
+  add_test(NAME cli.up_view_needs_out COMMAND ${expect} "--view needs --out: without it only the nodes run" $<TARGET_FILE:vrl> up --view)
+  add_test(NAME cli.up_view_realtime COMMAND ${expect} "--view-speed 2 cannot apply with net.clock = \"realtime\"" $<TARGET_FILE:vrl> up --view --view-speed 2 --set net.clock=\"realtime\" --out ${out}/j)
+  add_test(NAME cli.node_view_watchdog COMMAND ${expect} "--view-speed 0.01 would leave 2 s between set points, too close to the robot's watchdog \\(net.watchdog_s = 0.5 s\\): use 0 \\(unpaced\\) or at least 0.08" $<TARGET_FILE:vrl> node learner --env virtual --view --view-speed 0.01 --out ${out}/k)
+  set_tests_properties(cli.up_view_needs_out cli.up_view_realtime cli.node_view_watchdog PROPERTIES TIMEOUT 30)
   add_test(NAME cli.bad_set COMMAND ${expect} "--set 'oops': expected key=value" $<TARGET_FILE:vrl> learn --set oops --out ${out}/g)
 endif()

@@ -29,6 +29,7 @@ struct LearnArgs {
 };
 
 int run_learn(const LearnArgs& a) {
+  viewer::check_view_flags(a.view);  // before anything is built
   std::vector<std::string> overrides = a.sets;
   if (!a.env.empty()) overrides.push_back("run.env=\"" + a.env + "\"");
   if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));

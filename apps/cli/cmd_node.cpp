@@ -1,7 +1,7 @@
 // vrl node ROLE: one part of the networked set (docs/protocol.md) as its own process.
 //   robot, device, virtual, tracker: serve requests until SIGINT/SIGTERM;
 //   learner: runs the learning over them (virtual: robot, device, virtual; real: robot,
-//   tracker), writing the same run files as vrl learn.
+//   tracker), writing the same run files as vrl learn; --view serves its live view.
 // A node announces itself on stdout with "vrl-node: ready ROLE ENDPOINT" and every change of
 // state with "vrl-node: state ROLE STATE", which is what vrl up reads.
 
@@ -17,11 +17,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "net_view.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
 #include "vrl/net/node_thread.h"
 #include "vrl/net/remote_env.h"
+#include "vrl/viewer/run_view.h"
 
 namespace vrl::cli {
 namespace {
@@ -41,6 +43,7 @@ struct NodeArgs {
   int max_trials = 0;
   std::string out;
   std::string init;
+  viewer::ViewFlags view;
 };
 
 void announce(const std::string& what) {
@@ -103,6 +106,7 @@ int run_learner(const NodeArgs& a) {
                            c.run.env + "\"); pass --env virtual or --env real");
   }
   if (a.out.empty()) throw core::InputError("vrl node learner: --out is required");
+  const auto view_flags = networked_view_flags(a.view, c);
   std::filesystem::create_directories(a.out);
   net::EventLog log("learner");
   log.open((std::filesystem::path(a.out) / "events.log").string());
@@ -123,13 +127,18 @@ int run_learner(const NodeArgs& a) {
   nlohmann::json timing = nullptr;
   std::string gave_up;
   {
-    net::RemoteEnv env(c, ro);
     LearnerStatus status(c.run.max_trials);
     experiment::RunOptions opt;
     opt.out_dir = a.out;
     opt.init_model = a.init;
     opt.observer = &status;
     opt.stop = &g_stop;
+    // the live view (prints "view: URL", which vrl up passes on), built only with --view and
+    // before connecting, so that an address in use is reported before any node is touched
+    viewer::RunView view(view_flags, c, a.out, c.timing.control_dt_s, opt,
+                         fmt::format("vrl node learner --env {} --seed {}, {} clock  ({})", c.run.env, c.run.seed,
+                                     c.net.clock, a.out));
+    net::RemoteEnv env(c, ro);
     s = experiment::run_learning(c, env, opt);
     if (env.gave_up()) gave_up = env.fault();
     for (const auto& l : env.link_stats()) {
@@ -207,6 +216,12 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
   cmd->add_option("--out", a->out, "learner: output folder");
   cmd->add_option("--init", a->init, "learner: continue from this model file");
+  cmd->add_flag("--view", a->view.view, "learner: serve a live view of the run (prints 'view: URL')");
+  cmd->add_option("--view-host", a->view.host, "learner: address the view binds (default 127.0.0.1)");
+  cmd->add_option("--view-port", a->view.port, "learner: port of the view (default 0: a free one)");
+  cmd->add_option("--view-speed", a->view.speed,
+                  "learner, with --view: times real time (default 1; 0: unpaced); net.clock = \"realtime\" "
+                  "is never paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_node(*a); }});
 }
 

@@ -1,6 +1,7 @@
 // vrl up: starts a whole local set of nodes as child processes of this binary, shows each
 // node's state on one updating line, and tears everything down on Ctrl-C. With --out it also
-// starts the learner and runs a learning run across the processes.
+// starts the learner and runs a learning run across the processes; with --view as well, the
+// learner serves the live view and vrl up passes its "view: URL" line on to stdout.
 
 #include <fcntl.h>
 #include <poll.h>
@@ -25,10 +26,12 @@
 #include <vector>
 
 #include "commands.h"
+#include "net_view.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/nodes.h"
 #include "vrl/net/transport.h"
+#include "vrl/viewer/run_view.h"
 
 namespace vrl::cli {
 namespace {
@@ -46,6 +49,7 @@ struct UpArgs {
   int restarts = 1;
   std::vector<std::string> external;
   bool quiet = false;
+  viewer::ViewFlags view;
 };
 
 struct Child {
@@ -60,6 +64,7 @@ struct Child {
   int restarts = 0;
   bool alive = false;
   int status = 0;
+  std::string view_line;  // the learner's "view: URL", passed on to vrl up's stdout
 };
 
 std::string self_exe() {
@@ -126,6 +131,8 @@ void drain(Child& c) {
       c.state = "ready";
     } else if (line.rfind(state, 0) == 0) {
       c.state = line.substr(state.size());
+    } else if (line.rfind("view: ", 0) == 0) {
+      c.view_line = line;
     } else if (!line.empty()) {
       c.state = line;  // the learner's final line
     }
@@ -154,6 +161,14 @@ class Display {
     open_ = false;
     last_.clear();
     std::fprintf(stderr, "%s\n", text.c_str());
+  }
+  // a line on stdout, where scripts read it (the view's URL), even with --quiet
+  void print(const std::string& text) {
+    if (open_) std::fprintf(stderr, "\n");
+    open_ = false;
+    last_.clear();
+    std::printf("%s\n", text.c_str());
+    std::fflush(stdout);
   }
   ~Display() {
     if (open_) std::fprintf(stderr, "\n");
@@ -196,6 +211,12 @@ int run_up(const UpArgs& a) {
     throw core::InputError("vrl up: only --env virtual and --env real run across processes (got '" +
                            config.run.env + "')");
   }
+  // the view shows the learner's run; the nodes alone have no trials to show
+  if (a.view.view && a.out.empty()) {
+    throw core::InputError("vrl up: --view needs --out: without it only the nodes run, and there is no learning to show");
+  }
+  // checked here too, so that a bad speed is reported before any node starts
+  networked_view_flags(a.view, config);
   // the nodes of the stage: virtual space is driven by the device, the real pole is tracked
   const std::vector<std::string> roles = config.run.env == "virtual"
                                              ? std::vector<std::string>{"robot", "device", "virtual"}
@@ -295,6 +316,11 @@ int run_up(const UpArgs& a) {
     }
     learner->args.insert(learner->args.end(), common.begin(), common.end());
     learner->args.insert(learner->args.end(), client_keys.begin(), client_keys.end());
+    if (a.view.view) {
+      learner->args.insert(learner->args.end(), {"--view", "--view-host", a.view.host, "--view-port",
+                                                 std::to_string(a.view.port), "--view-speed",
+                                                 fmt::format("{}", a.view.speed)});
+    }
     spawn(*learner, exe, (dir / "logs" / "learner.log").string());
     all.push_back(learner.get());
   }
@@ -329,6 +355,10 @@ int run_up(const UpArgs& a) {
         if (learner == nullptr) stopping = true;
         // with a learner, it notices, stops the others and ends with its own message
       }
+    }
+    if (learner != nullptr && !learner->view_line.empty()) {
+      display.print(learner->view_line);
+      learner->view_line.clear();
     }
     display.show(all);
     if (learner != nullptr && !learner->alive) {
@@ -389,6 +419,14 @@ void add_up_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--restarts", a->restarts, "restart a node that dies this many times (default 1)");
   cmd->add_option("--external", a->external, "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
   cmd->add_flag("--quiet", a->quiet, "no status line");
+  cmd->add_flag("--view", a->view.view,
+                "with --out, serve a live view of the learner's run (prints 'view: URL'); the nodes alone "
+                "(no --out) have nothing to show");
+  cmd->add_option("--view-host", a->view.host, "address the view binds (default 127.0.0.1)");
+  cmd->add_option("--view-port", a->view.port, "port of the view (default 0: a free one)");
+  cmd->add_option("--view-speed", a->view.speed,
+                  "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
+                  "paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_up(*a); }});
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "vrl/core/check.h"
 #include "vrl/viewer/observers.h"
 
 namespace vrl::viewer {
@@ -17,8 +18,14 @@ struct RunView::Chain {
   ControlFanout control;
 };
 
+void check_view_flags(const ViewFlags& f) {
+  // checked with or without --view: a negative speed is a typo, not a request to run unpaced
+  if (!(f.speed >= 0.0)) throw core::InputError(fmt::format("--view-speed must be >= 0 (got {})", f.speed));
+}
+
 RunView::RunView(const ViewFlags& f, const experiment::Config& c, const std::string& out_dir,
-                 double control_dt_s, experiment::RunOptions& options) {
+                 double control_dt_s, experiment::RunOptions& options, const std::string& title) {
+  check_view_flags(f);
   if (!f.view && !f.record) return;
   if (f.record) recorder_ = std::make_unique<Recorder>(out_dir, control_dt_s, RecordOptions{f.record_every, 10.0, 500});
   experiment::RunObserver* live_run = nullptr;
@@ -27,7 +34,7 @@ RunView::RunView(const ViewFlags& f, const experiment::Config& c, const std::str
     ViewOptions o;
     o.host = f.host;
     o.port = f.port;
-    o.title = fmt::format("vrl learn --env {} --seed {}  ({})", c.run.env, c.run.seed, out_dir);
+    o.title = !title.empty() ? title : fmt::format("vrl learn --env {} --seed {}  ({})", c.run.env, c.run.seed, out_dir);
     o.scene = scene_of(c);
     live_ = std::make_unique<LiveView>(o);
     live_run = &live_->observer_for(c.run.env, c.run.max_trials);

@@ -22,15 +22,19 @@ struct ViewFlags {
   int record_every = 10;           ///< --record-every
 };
 
+/// Throws core::InputError for flags no run can follow: a negative --view-speed.
+void check_view_flags(const ViewFlags& flags);
+
 /// Wires the flags into one run: with --view a LiveView (its URL printed on stdout as
 /// "view: URL" on its own line) and a pacer, with --record a Recorder, each chained after the
 /// observers already in `options`. With neither flag it builds nothing and leaves `options`
-/// alone. Keep it alive until run_learning returns. Throws core::InputError when the view's
-/// address cannot be bound.
+/// alone. Keep it alive until run_learning returns. `title` heads the page (empty: "vrl learn
+/// --env ENV --seed N (DIR)"). Throws core::InputError for bad flags (check_view_flags) and
+/// when the view's address cannot be bound.
 class RunView {
  public:
   RunView(const ViewFlags& flags, const experiment::Config& c, const std::string& out_dir,
-          double control_dt_s, experiment::RunOptions& options);
+          double control_dt_s, experiment::RunOptions& options, const std::string& title = "");
   ~RunView();
   RunView(const RunView&) = delete;
   RunView& operator=(const RunView&) = delete;

@@ -10,9 +10,14 @@
   bridge VRL  the Python device bridge of examples/ plays the device of a run
   sigint VRL  Ctrl-C (SIGINT) or SIGTERM ends a node cleanly: its safe state first, exit 0
   trackerbridge VRL  the Python tracker bridge of examples/ plays the tracker of a real-stage run
+  view VRL    vrl up --view: the learner's live view streams frames and a growing hold-time curve
+              over HTTP, paced, and the run is the one vrl learn makes
 """
+import http.client
 import json
 import os
+import re
+import select
 import shutil
 import signal
 import subprocess
@@ -271,6 +276,77 @@ def case_trackerbridge(vrl, tmp):
         bridge.terminate()
         bridge.wait(timeout=10)
     print(f"the Python tracker bridge played the tracker for 10 trials ({s['steps']} control steps)")
+
+
+def case_view(vrl, tmp):
+    out, ref = os.path.join(tmp, "view"), os.path.join(tmp, "learn")
+    trials, speed = 12, 4.0
+    p = up(vrl, out, "--max-trials", str(trials), "--view", "--view-speed", str(speed))
+    try:
+        # the learner's URL, passed on by vrl up on a line of its own
+        url, buf, end = None, "", time.time() + 30
+        while url is None and time.time() < end and p.poll() is None:
+            if select.select([p.stdout], [], [], 0.5)[0]:
+                line = p.stdout.readline()
+                m = re.fullmatch(r"view: (http://127\.0\.0\.1:(\d+)/)\n", line)
+                if m:
+                    url, port = m.group(1), int(m.group(2))
+                buf += line
+        if url is None:
+            fail(f"no 'view: URL' line from vrl up within 30 s (stdout: {buf!r}, exit {p.poll()})")
+        # the event stream until the run ends and the learner closes it (bounded by the timeout)
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=20)
+        conn.request("GET", "/api/stream")
+        r = conn.getresponse()
+        if r.status != 200:
+            fail(f"/api/stream answered {r.status}")
+        frames, thetas, rows, rows_seen, event = 0, set(), [], [], None
+        t0, end = time.time(), time.time() + 90
+        while time.time() < end:
+            line = r.readline()
+            if not line:
+                break
+            line = line.decode().rstrip("\n")
+            if line.startswith("event: "):
+                event = line[7:]
+            elif line.startswith("data: ") and event == "frame":
+                frames += 1
+                for panel in json.loads(line[6:])["panels"]:
+                    thetas.update(round(smp[4], 4) for smp in panel["samples"])
+            elif line.startswith("data: ") and event == "trials":
+                d = json.loads(line[6:])
+                if d["from"] != len(rows):
+                    fail(f"trial rows from {d['from']} after {len(rows)}")
+                rows += d["rows"]
+                rows_seen.append((round(time.time() - t0, 2), len(rows)))
+        conn.close()
+        rc = p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    if rc != 0:
+        fail(f"vrl up --view exited {rc}: {p.stderr.read()}")
+    if frames < 20 or len(thetas) < 10:
+        fail(f"{frames} frames with {len(thetas)} different angles: the pendulum does not move in the stream")
+    # the curve grows as trials end, not all at once when the run is over
+    if len(rows) != trials or len(rows_seen) < 4 or rows_seen[-1][0] - rows_seen[0][0] < 1.0:
+        fail(f"the hold-time curve did not grow trial by trial: (s, rows) {rows_seen}")
+    summary = json.loads(read(os.path.join(out, "summary.json")))
+    csv_holds = [float(l.split(b",")[2]) for l in read(os.path.join(out, "trials.csv")).splitlines()[1:]]
+    if [round(r[2], 4) for r in rows] != [round(h, 4) for h in csv_holds]:
+        fail(f"the streamed hold times {[r[2] for r in rows]} are not trials.csv's {csv_holds}")
+    # paced: lockstep with --view is held to `speed` times real time, as vrl learn --view is
+    sim_s = summary["steps"] * 0.02
+    if summary["wall_s"] < 0.8 * sim_s / speed:
+        fail(f"{sim_s:.1f} s of trials took {summary['wall_s']:.2f} s: not paced at {speed}x")
+    # watching changes nothing in the run
+    subprocess.run([vrl, "learn", "--env", "virtual", "--seed", "5", "--max-trials", str(trials), "--out", ref,
+                    "--quiet"], check=True, capture_output=True)
+    for f in ("trials.csv", "model.vrlm"):
+        if read(os.path.join(ref, f)) != read(os.path.join(out, f)):
+            fail(f"{f} of vrl up --view differs from vrl learn's")
+    print(f"{frames} frames, {len(thetas)} angles; curve (s, trials) {rows_seen}; {sim_s:.1f} s of trials in "
+          f"{summary['wall_s']:.2f} s at {speed}x; trials.csv and model.vrlm as vrl learn's")
 
 
 if __name__ == "__main__":
