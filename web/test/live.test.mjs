@@ -107,8 +107,12 @@ try {
   t.check(end.code === 130, `Ctrl-C ends the run with 130 (${end.code})`);
   const summary = JSON.parse(fs.readFileSync(path.join(runDir, 'summary.json'), 'utf8'));
   t.check(summary.interrupted === true, 'summary.json says interrupted');
-  await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished', null, { timeout: 5000 })
-    .then(() => t.check(true, 'the page says the run finished'), () => t.check(false, 'the page says the run finished'));
+  const finished = await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished',
+    null, { timeout: 5000 }).then(() => true, () => false);
+  // what the page showed instead, for the log
+  const shown = await page.evaluate(() => `status '${document.getElementById('status').textContent}', ` +
+    `panel ${JSON.stringify(Object.values(window.vrlView.panels)[0].state)}, ${window.vrlView.frames} frames`);
+  t.check(finished, `the page says the run finished (${shown})`);
   t.check(errors.length === 0, `no script errors in the page (${errors.join('; ')})`);
   await page.close();
 

@@ -371,6 +371,10 @@ struct LiveView::Impl {
     if (!st.sent_end && end != 0 && f->seq >= end) {
       st.sent_end = true;
       clients_ended.fetch_add(1);
+      // every panel has ended and this page has been told: end the response properly. A
+      // stream cut off mid-response is a network error to the browser; on a loaded machine
+      // the page was seen to lose the end frame then and say "disconnected" (2 runs in 20)
+      sink.done();
     }
     return true;
   }
