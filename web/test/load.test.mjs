@@ -18,8 +18,10 @@ const t = tally('load');
 fs.rmSync(a.out, { recursive: true, force: true });
 fs.mkdirSync(a.out, { recursive: true });
 
-// long enough to measure (a few seconds): keep going after the first successes
-const runArgs = (dir) => ['learn', '--env', 'sim', '--max-trials', '1100', '--set', 'run.successes_to_stop=100000',
+// long enough to measure (a few seconds): keep going after the first successes. 1100 trials
+// took 0.47 s on a quiet machine, below the 0.5 s this needs; 1500 take about 2 s
+const TRIALS = '1500';
+const runArgs = (dir) => ['learn', '--env', 'sim', '--max-trials', TRIALS, '--set', 'run.successes_to_stop=100000',
   '--quiet', '--view', '--view-port', '0', '--view-speed', '0', '--out', dir];
 const wallOf = (dir) => JSON.parse(fs.readFileSync(path.join(dir, 'summary.json'), 'utf8')).wall_s;
 
@@ -76,7 +78,7 @@ async function timedRun(dir, withClients) {
   return { end, wall: wallOf(dir), stats };
 }
 
-const plain = await runVrl(a.vrl, ['learn', '--env', 'sim', '--max-trials', '1100', '--set', 'run.successes_to_stop=100000',
+const plain = await runVrl(a.vrl, ['learn', '--env', 'sim', '--max-trials', TRIALS, '--set', 'run.successes_to_stop=100000',
   '--quiet', '--out', path.join(a.out, 'plain')]);
 t.check(plain.code === 0, `run without --view exits 0 (${plain.code})`);
 const wallPlain = wallOf(path.join(a.out, 'plain'));
@@ -106,5 +108,5 @@ t.check(best(loaded) <= 1.5 * best(quiet) + 0.3,
 t.check(s.status.filter((c) => c === 200).length === 100, 'all 100 clients were accepted');
 t.check(served >= 95, `the clients received frames (${served} of 100)`);
 const rows = fs.readFileSync(path.join(a.out, 'loaded1', 'trials.csv'), 'utf8').trim().split('\n').length - 1;
-t.check(rows === 1100, `the loaded run wrote all its trials (${rows})`);
+t.check(rows === Number(TRIALS), `the loaded run wrote all its trials (${rows})`);
 t.finish();
