@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "view_flags.h"
 #include "progress.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
@@ -68,10 +69,8 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--max-trials", args->max_trials, "trial cap");
   cmd->add_option("--init", args->init, "continue from this model file (a run folder's model.vrlm)");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
-  cmd->add_flag("--view", args->view.view, "serve a live view of the run (prints 'view: URL')");
-  cmd->add_option("--view-host", args->view.host, "address the view binds (default 127.0.0.1)");
-  cmd->add_option("--view-port", args->view.port, "port of the view (default 0: a free one)");
-  cmd->add_option("--view-speed", args->view.speed, "with --view, times real time (default 1; 0: unpaced)");
+  add_view_flags(cmd, args->view, "", "serve a live view of the run (prints 'view: URL')",
+                 "with --view, times real time (default 1; 0: unpaced)");
   cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");
   cmd->add_option("--record-every", args->view.record_every, "with --record, keep the motion of every k-th trial (default 10)");
   out.push_back({cmd, [args] { return run_learn(*args); }});

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "view_flags.h"
 #include "net_view.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
@@ -216,12 +217,9 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
   cmd->add_option("--out", a->out, "learner: output folder");
   cmd->add_option("--init", a->init, "learner: continue from this model file");
-  cmd->add_flag("--view", a->view.view, "learner: serve a live view of the run (prints 'view: URL')");
-  cmd->add_option("--view-host", a->view.host, "learner: address the view binds (default 127.0.0.1)");
-  cmd->add_option("--view-port", a->view.port, "learner: port of the view (default 0: a free one)");
-  cmd->add_option("--view-speed", a->view.speed,
-                  "learner, with --view: times real time (default 1; 0: unpaced); net.clock = \"realtime\" "
-                  "is never paced, it runs at real time already");
+  add_view_flags(cmd, a->view, "learner: ", "serve a live view of the run (prints 'view: URL')",
+                 "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
+                 "paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_node(*a); }});
 }
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "view_flags.h"
 #include "vrl/experiment/study.h"
 #include "vrl/viewer/study_view.h"
 
@@ -158,12 +159,9 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
                "reuse every stage whose folder under --out holds a finished run of the same settings "
                "and initial model (after a crash or Ctrl-C, or to add seeds to a finished study); "
                "an unfinished stage starts again from its first trial");
-  t1->add_flag("--view", a->view.view,
-               "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
-               "a chain's stages side by side");
-  t1->add_option("--view-host", a->view.host, "address the view binds (default 127.0.0.1)");
-  t1->add_option("--view-port", a->view.port, "port of the view (default 0: a free one)");
-  t1->add_option("--view-speed", a->view.speed,
+  add_view_flags(t1, a->view, "",
+                 "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
+                 "a chain's stages side by side",
                  "with --view, hold every running stage to X times real time, for short demos "
                  "(default 0: unpaced, so the study takes as long as without the view; a chain "
                  "simulates 12-17 h, so 1x would take days; the page then samples each running "

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "view_flags.h"
 #include "net_view.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
@@ -419,14 +420,11 @@ void add_up_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--restarts", a->restarts, "restart a node that dies this many times (default 1)");
   cmd->add_option("--external", a->external, "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
   cmd->add_flag("--quiet", a->quiet, "no status line");
-  cmd->add_flag("--view", a->view.view,
-                "with --out, serve a live view of the learner's run (prints 'view: URL'); the nodes alone "
-                "(no --out) have nothing to show");
-  cmd->add_option("--view-host", a->view.host, "address the view binds (default 127.0.0.1)");
-  cmd->add_option("--view-port", a->view.port, "port of the view (default 0: a free one)");
-  cmd->add_option("--view-speed", a->view.speed,
-                  "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
-                  "paced, it runs at real time already");
+  add_view_flags(cmd, a->view, "",
+                 "with --out, serve a live view of the learner's run (prints 'view: URL'); the nodes "
+                 "alone (no --out) have nothing to show",
+                 "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
+                 "paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_up(*a); }});
 }
 
