@@ -77,3 +77,42 @@ export function tally(name) {
 }
 
 export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// Debian's chromium, headless through playwright-core, in a throwaway profile. Returns the
+// browser context, a list of cleanups for what the test starts (stopAll), fail (runs them,
+// closes the browser and exits 1; also taken on an unhandled rejection) and close.
+export async function launchBrowser(viewport) {
+  let chromium;
+  try {
+    ({ chromium } = await import('playwright-core'));
+  } catch {
+    console.error('playwright-core is missing from web/node_modules: run scripts/setup.sh (npm ci in web/)');
+    process.exit(1);
+  }
+  const fs = await import('node:fs');
+  const os = await import('node:os');
+  const path = await import('node:path');
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'vrl-chromium-'));
+  const context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: process.env.VRL_CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    viewport,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const stopAll = [];
+  const close = async () => {
+    await context.close().catch(() => {});
+    fs.rmSync(userDataDir, { recursive: true, force: true });
+  };
+  const fail = async (e) => {
+    console.error(e);
+    for (const f of stopAll) {
+      try { f(); } catch { /* already gone */ }
+    }
+    await close();
+    process.exit(1);
+  };
+  process.on('unhandledRejection', fail);
+  return { context, stopAll, fail, close };
+}

@@ -3,17 +3,8 @@
 // then the same folder through `vrl view` with its scrubber. Keeps screenshots.
 // Run as: node live.test.mjs --vrl build/bin/vrl --out DIR --screenshot FILE.png
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import { args, sleep, startVrl, tally } from './common.mjs';
-
-let chromium;
-try {
-  ({ chromium } = await import('playwright-core'));
-} catch {
-  console.error('playwright-core is missing from web/node_modules: run scripts/setup.sh (npm ci in web/)');
-  process.exit(1);
-}
+import { args, launchBrowser, sleep, startVrl, tally } from './common.mjs';
 
 const a = args();
 const t = tally('browser');
@@ -23,25 +14,7 @@ fs.rmSync(a.out, { recursive: true, force: true });
 fs.mkdirSync(a.out, { recursive: true });
 const runDir = path.join(a.out, 'run');
 
-const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'vrl-chromium-'));
-const context = await chromium.launchPersistentContext(userDataDir, {
-  executablePath: process.env.VRL_CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  viewport: { width: 1280, height: 1000 },
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-});
-const stopAll = [];
-const fail = async (e) => {
-  console.error(e);
-  for (const f of stopAll) {
-    try { f(); } catch { /* already gone */ }
-  }
-  await context.close().catch(() => {});
-  fs.rmSync(userDataDir, { recursive: true, force: true });
-  process.exit(1);
-};
-process.on('unhandledRejection', fail);
+const { context, stopAll, fail, close } = await launchBrowser({ width: 1280, height: 1000 });
 
 try {
   // the live run: paced at 5x real time so that it lasts while the page watches
@@ -147,6 +120,5 @@ try {
 } catch (e) {
   await fail(e);
 }
-await context.close();
-fs.rmSync(userDataDir, { recursive: true, force: true });
+await close();
 t.finish();

@@ -5,17 +5,8 @@
 // selector must show what it says. Keeps a screenshot.
 // Run as: node study.test.mjs --vrl build/bin/vrl --out DIR --screenshot FILE.png
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import { args, sleep, startVrl, tally } from './common.mjs';
-
-let chromium;
-try {
-  ({ chromium } = await import('playwright-core'));
-} catch {
-  console.error('playwright-core is missing from web/node_modules: run scripts/setup.sh (npm ci in web/)');
-  process.exit(1);
-}
+import { args, launchBrowser, sleep, startVrl, tally } from './common.mjs';
 
 const a = args();
 const t = tally('browser-study');
@@ -24,25 +15,7 @@ fs.rmSync(a.out, { recursive: true, force: true });
 fs.mkdirSync(a.out, { recursive: true });
 const studyDir = path.join(a.out, 'study');
 
-const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'vrl-chromium-'));
-const context = await chromium.launchPersistentContext(userDataDir, {
-  executablePath: process.env.VRL_CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  viewport: { width: 1400, height: 1000 },
-  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-    '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-});
-const stopAll = [];
-const fail = async (e) => {
-  console.error(e);
-  for (const f of stopAll) {
-    try { f(); } catch { /* already gone */ }
-  }
-  await context.close().catch(() => {});
-  fs.rmSync(userDataDir, { recursive: true, force: true });
-  process.exit(1);
-};
-process.on('unhandledRejection', fail);
+const { context, stopAll, fail, close } = await launchBrowser({ width: 1400, height: 1000 });
 
 const PANELS = ['real_only/seed1/real', 'sim_then_real/seed1/sim', 'sim_then_real/seed1/real',
   'virtual_then_real/seed1/virtual', 'virtual_then_real/seed1/real'];
@@ -145,6 +118,5 @@ try {
 } catch (e) {
   await fail(e);
 }
-await context.close();
-fs.rmSync(userDataDir, { recursive: true, force: true });
+await close();
 t.finish();
