@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "vrl/viewer/http_server.h"
+#include "vrl/viewer/observers.h"
 #include "vrl/viewer/seqlock.h"
 
 namespace vrl::viewer {
@@ -81,13 +82,9 @@ class Panel final : public experiment::RunObserver, public envs::ControlObserver
     if (trial != trial_) {
       trial_ = trial;
       last_t_ = 0.0;
-      n_ = 0;
-      sum_sigma_ = sum_td_ = sum_value_ = 0.0;
+      means_.reset();
     }
-    ++n_;
-    sum_sigma_ += d.sigma;
-    sum_td_ += std::abs(d.td_error);
-    sum_value_ += d.value;
+    means_.add(d);
     decisions.push({trial, last_t_, d.sigma, d.td_error, d.value});
   }
 
@@ -95,9 +92,8 @@ class Panel final : public experiment::RunObserver, public envs::ControlObserver
     // trial numbers starting again mean a new run in this panel
     if (r.trial <= last_logged_) log.reset();
     last_logged_ = r.trial;
-    const double n = n_ > 0 ? static_cast<double>(n_) : 1.0;
     log.append({r.trial, r.steps, r.hold_s, r.units_critic, r.units_actor, r.success ? 1 : 0,
-                sum_sigma_ / n, sum_td_ / n, sum_value_ / n});
+                means_.sigma(), means_.abs_td_error(), means_.value()});
     progress.write({s.trials, s.first_success, s.reached ? 1 : 0, s.units_critic, s.steps, s.best_hold_s});
   }
 
@@ -118,8 +114,7 @@ class Panel final : public experiment::RunObserver, public envs::ControlObserver
   // learner thread only
   std::int64_t trial_ = 0;
   double last_t_ = 0.0;
-  std::int64_t n_ = 0;
-  double sum_sigma_ = 0.0, sum_td_ = 0.0, sum_value_ = 0.0;
+  DecisionMeans means_;
   std::int64_t last_logged_ = 0;
 };
 

@@ -4,7 +4,9 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <initializer_list>
 #include <thread>
 
@@ -13,6 +15,29 @@
 #include "vrl/experiment/learn.h"
 
 namespace vrl::viewer {
+
+/// A trial's learner decisions in three means (sigma, |TD error|, V), as the live view's curves
+/// and the recording's replay_trials.csv show them. Nothing is allocated.
+class DecisionMeans {
+ public:
+  void reset() { *this = DecisionMeans{}; }
+  void add(const learning::Decision& d) {
+    ++n_;
+    sigma_ += d.sigma;
+    abs_td_ += std::abs(d.td_error);
+    value_ += d.value;
+  }
+  std::int64_t count() const { return n_; }
+  // a trial without decisions reads as zeros
+  double sigma() const { return sigma_ / denominator(); }
+  double abs_td_error() const { return abs_td_ / denominator(); }
+  double value() const { return value_ / denominator(); }
+
+ private:
+  double denominator() const { return n_ > 0 ? static_cast<double>(n_) : 1.0; }
+  std::int64_t n_ = 0;
+  double sigma_ = 0.0, abs_td_ = 0.0, value_ = 0.0;
+};
 
 /// Passes every run event to up to four observers, in order. Null entries are skipped.
 class RunFanout final : public experiment::RunObserver {

@@ -42,19 +42,15 @@ void Recorder::on_decision(int trial, const envs::Observation& /*obs*/, const le
     trial_ = trial;
     recording_ = wanted(trial);
     buf_.clear();
-    n_ = 0;
-    sum_sigma_ = sum_td_ = sum_value_ = 0.0;
+    means_.reset();
   }
-  ++n_;
-  sum_sigma_ += d.sigma;
-  sum_td_ += std::abs(d.td_error);
-  sum_value_ += d.value;
+  means_.add(d);
 }
 
 void Recorder::on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& /*s*/) {
   open();
-  const double n = n_ > 0 ? static_cast<double>(n_) : 1.0;
-  stats_ << fmt::format("{},{},{:.6g},{:.6g},{:.6g}\n", r.trial, n_, sum_sigma_ / n, sum_td_ / n, sum_value_ / n);
+  stats_ << fmt::format("{},{},{:.6g},{:.6g},{:.6g}\n", r.trial, means_.count(), means_.sigma(),
+                        means_.abs_td_error(), means_.value());
   if (recording_ && r.trial == trial_) {
     std::string out;
     for (const auto& s : buf_) {

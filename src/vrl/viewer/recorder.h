@@ -9,6 +9,7 @@
 
 #include "vrl/envs/env.h"
 #include "vrl/experiment/learn.h"
+#include "vrl/viewer/observers.h"
 
 namespace vrl::viewer {
 
@@ -46,8 +47,7 @@ class Recorder final : public experiment::RunObserver, public envs::ControlObser
   int trial_ = 0;
   bool recording_ = false;
   int recorded_ = 0;
-  std::int64_t n_ = 0;
-  double sum_sigma_ = 0.0, sum_td_ = 0.0, sum_value_ = 0.0;
+  DecisionMeans means_;
 };
 
 }  // namespace vrl::viewer
