@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 namespace vrl::viewer {
@@ -62,7 +63,9 @@ TEST(Ring, ConcurrentReaderGetsAnIncreasingRunOfIntactValues) {
   std::uint64_t next = 0;
   std::int64_t last = -1;
   std::vector<Pair> out;
-  for (int k = 0; k < 2000000 && last < 200000; ++k) {
+  // bounded by time, not by reads: on a loaded machine the writer may not run for a while
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (last < 200000 && std::chrono::steady_clock::now() < deadline) {
     out.clear();
     next = ring.read_since(next, 64, out);
     for (const auto& p : out) {
