@@ -79,6 +79,23 @@ learning::State to_state(const envs::Observation& o) {
 
 }  // namespace
 
+RunSummary RunSummary::from_json(const nlohmann::json& j) {
+  RunSummary s;
+  s.reached = j.at("reached").get<bool>();
+  s.interrupted = j.at("interrupted").get<bool>();
+  s.trials = j.at("trials").get<int>();
+  s.first_success = j.at("first_success").is_null() ? 0 : j.at("first_success").get<int>();
+  s.units_critic = j.at("units_critic").get<int>();
+  s.units_actor = j.at("units_actor").get<int>();
+  s.unit_cap_reached = j.at("unit_cap_reached").get<bool>();
+  s.steps = j.at("steps").get<std::int64_t>();
+  s.best_hold_s = j.at("best_hold_s").get<double>();
+  s.faults = j.at("faults").get<int>();
+  s.aborted = j.at("aborted").is_null() ? "" : j.at("aborted").get<std::string>();
+  s.wall_s = j.at("wall_s").get<double>();
+  return s;
+}
+
 nlohmann::json RunSummary::to_json(const Config& c, const nlohmann::json& init) const {
   return {
       {"reached", reached},

@@ -41,6 +41,9 @@ struct RunSummary {
   std::string aborted;      ///< why the run stopped early (e.g. persistent sensor faults)
   double wall_s = 0.0;      ///< the one field that is not reproducible
   nlohmann::json to_json(const Config& c, const nlohmann::json& init) const;
+  /// The inverse of to_json for the summary's own fields. Throws nlohmann::json::exception
+  /// when one is missing or of the wrong type.
+  static RunSummary from_json(const nlohmann::json& j);
 };
 
 /// Called between trials and, for the live view, every decision. Must not block.

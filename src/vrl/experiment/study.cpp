@@ -66,21 +66,10 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, con
     j = nlohmann::json::parse(f);
     // compared as resolved, so that a setting added since keeps its default on both sides
     if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
-    if (j.at("interrupted").get<bool>()) return std::nullopt;
+    const auto s = RunSummary::from_json(j);
+    if (s.interrupted) return std::nullopt;
     const auto& im = j.at("init_model");
     if (!same_init(im.is_object() ? im.at("path").get<std::string>() : "", init, root)) return std::nullopt;
-    RunSummary s;
-    s.reached = j.at("reached").get<bool>();
-    s.trials = j.at("trials").get<int>();
-    s.first_success = j.at("first_success").is_null() ? 0 : j.at("first_success").get<int>();
-    s.units_critic = j.at("units_critic").get<int>();
-    s.units_actor = j.at("units_actor").get<int>();
-    s.unit_cap_reached = j.at("unit_cap_reached").get<bool>();
-    s.steps = j.at("steps").get<std::int64_t>();
-    s.best_hold_s = j.at("best_hold_s").get<double>();
-    s.faults = j.at("faults").get<int>();
-    s.aborted = j.at("aborted").is_null() ? "" : j.at("aborted").get<std::string>();
-    s.wall_s = j.at("wall_s").get<double>();
     return s;
   } catch (const std::exception&) {
     // an unreadable or foreign folder is not reused: the stage runs again and replaces it

@@ -113,6 +113,26 @@ TEST(Learn, ContinuesFromAModelAndRecordsWhereItCameFrom) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+// summary.json reads back into the summary that wrote it (vrl study --resume relies on it)
+TEST(Learn, SummaryRoundTripsThroughItsJson) {
+  RunSummary s;
+  s.reached = true;
+  s.trials = 1122;
+  s.first_success = 1100;
+  s.units_critic = s.units_actor = 259;
+  s.steps = 528452;
+  s.best_hold_s = 600.0;
+  s.faults = 2;
+  s.aborted = "sensor";
+  s.wall_s = 0.25;
+  const Config c;
+  const auto back = RunSummary::from_json(s.to_json(c, nullptr));
+  EXPECT_EQ(back.to_json(c, nullptr), s.to_json(c, nullptr));
+  RunSummary none;
+  EXPECT_EQ(RunSummary::from_json(none.to_json(c, nullptr)).first_success, 0);
+  EXPECT_THROW(RunSummary::from_json(nlohmann::json::object()), nlohmann::json::exception);
+}
+
 TEST(Learn, UnwritableOutputFolderIsAClearError) {
   if (geteuid() == 0) {
     // root writes anywhere; a path under a regular file cannot be created by anyone
