@@ -12,14 +12,21 @@ endif()
 option(VRL_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(VRL_BUILD_TESTS "Build the tests" ON)
 option(VRL_BUILD_BENCH "Build the benchmarks" ON)
-option(VRL_NATIVE "Tune for this machine's CPU, so Eigen's exp runs on AVX2/AVX-512" ON)
+set(VRL_MARCH "" CACHE STRING "-march for every vrl target: empty = the compiler's baseline (x86-64); native, x86-64-v3, ... Results are the same in every build (docs/performance.md)")
 option(VRL_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 # warnings on; -ffast-math stays out (it breaks the NaN checks)
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
-if(VRL_NATIVE)
-  # results are reproducible per build; another CPU may round differently
-  add_compile_options(-march=native)
+# the same seed gives the same bytes whatever the ISA: no a*b+c contracted into an FMA that
+# only some builds would make
+add_compile_options(-ffp-contract=off)
+if(VRL_MARCH)
+  add_compile_options(-march=${VRL_MARCH})
+endif()
+# the build's ISA, recorded in every run's summary.json
+set(VRL_BUILD_FLAGS "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, -march=${VRL_MARCH}, -ffp-contract=off")
+if(NOT VRL_MARCH)
+  set(VRL_BUILD_FLAGS "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, -march=(baseline), -ffp-contract=off")
 endif()
 if(VRL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
