@@ -2,12 +2,12 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
+#include "vrl/core/portable_math.h"
 #include "vrl/core/units.h"
 
 namespace vrl::learning {
@@ -41,10 +41,7 @@ Sigmoid parse_sigmoid(const std::string& s) {
                                {{"tanh", Sigmoid::kTanh}, {"logistic", Sigmoid::kLogistic}, {"atan", Sigmoid::kAtan}});
 }
 
-using CMap = Eigen::Map<const Eigen::VectorXd, Eigen::AlignedMax>;
-using Map = Eigen::Map<Eigen::VectorXd, Eigen::AlignedMax>;
-
-double dot(const AlignedVector& w, const double* b, int k) { return CMap(w.data(), k).dot(CMap(b, k)); }
+double dot(const AlignedVector& w, const double* b, int k) { return core::portable_dot(w.data(), b, k); }
 
 }  // namespace
 
@@ -142,9 +139,12 @@ void ActorCritic::accumulate_traces(const double* b, double actor_scale, int beg
 }
 
 void ActorCritic::learn(double delta) {
-  const Eigen::Index K = model_.size();
-  Map(model_.v.data(), K) += (params_.beta * delta) * CMap(e_c_.data(), K);
-  Map(model_.w.data(), K) += (params_.alpha * delta) * CMap(e_a_.data(), K);
+  const int K = model_.size();
+  const double step_c = params_.beta * delta, step_a = params_.alpha * delta;
+  double* v = model_.v.data();
+  double* w = model_.w.data();
+  for (int k = 0; k < K; ++k) v[k] += step_c * e_c_[k];
+  for (int k = 0; k < K; ++k) w[k] += step_a * e_a_[k];
 }
 
 bool ActorCritic::try_add_unit(const State& centre) {

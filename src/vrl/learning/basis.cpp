@@ -1,10 +1,11 @@
 #include "vrl/learning/basis.h"
 
-#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "vrl/core/check.h"
+#include "vrl/core/portable_math.h"
 
 namespace vrl::learning {
 
@@ -27,24 +28,28 @@ State GaussianBasis::centre(int k) const {
 }
 
 GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
-  const Eigen::Index K = size();
+  const int K = size();
   if (K == 0) return {};
-  static_assert(EIGEN_MAX_ALIGN_BYTES <= 64);
   VRL_CHECK(reinterpret_cast<std::uintptr_t>(b) % 64 == 0);
-  using Arr = Eigen::Map<Eigen::ArrayXd, Eigen::AlignedMax>;
-  using CArr = Eigen::Map<const Eigen::ArrayXd, Eigen::AlignedMax>;
-  Arr out(b, K);
-  const CArr c0(scaled_[0].data(), K), c1(scaled_[1].data(), K), c2(scaled_[2].data(), K),
-      c3(scaled_[3].data(), K);
+  const double* c0 = scaled_[0].data();
+  const double* c1 = scaled_[1].data();
+  const double* c2 = scaled_[2].data();
+  const double* c3 = scaled_[3].data();
   const double z0 = mu_[0] * s[0], z1 = mu_[1] * s[1], z2 = mu_[2] * s[2], z3 = mu_[3] * s[3];
-  // log-activations, then exponentiate relative to the largest one
-  out = -0.5 * ((c0 - z0).square() + (c1 - z1).square() + (c2 - z2).square() + (c3 - z3).square());
-  const double top = out.maxCoeff();
+  // log-activations, then exponentiate relative to the largest one; every sum in a fixed order
+  // and an exp of vrl's own, so the bits do not depend on the ISA (core/portable_math.h)
+  double top = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < K; ++k) {
+    const double d0 = c0[k] - z0, d1 = c1[k] - z1, d2 = c2[k] - z2, d3 = c3[k] - z3;
+    b[k] = -0.5 * (((d0 * d0 + d1 * d1) + d2 * d2) + d3 * d3);
+    top = b[k] > top ? b[k] : top;
+  }
   VRL_CHECK(std::isfinite(top));
-  out = (out - top).exp();
-  const double sum = out.sum();  // >= 1: the largest term is exp(0)
-  out *= 1.0 / sum;
-  const double max_a = std::exp(top);
+  for (int k = 0; k < K; ++k) b[k] = core::portable_exp(b[k] - top);
+  const double sum = core::portable_sum(b, K);  // >= 1: the largest term is exp(0)
+  const double inv = 1.0 / sum;
+  for (int k = 0; k < K; ++k) b[k] *= inv;
+  const double max_a = core::portable_exp(top);
   return {max_a, max_a * sum};
 }
 

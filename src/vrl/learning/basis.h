@@ -13,13 +13,13 @@ inline constexpr int kStateDim = 4;
 /// The learner's state (theta rad, theta_dot rad/s, x m, x_dot m/s).
 using State = std::array<double, kStateDim>;
 
-/// Every array the basis and the learner compute on. Alignment to Eigen's widest packet makes
-/// results depend on the unit count only, never on where a buffer happens to be allocated:
-/// unaligned data would be peeled into scalar heads, and with them change rounding.
+/// Every array the basis and the learner compute on, aligned to the widest vector register
+/// (AVX-512) so that vectorised loops over them need no scalar peel. Results do not depend on
+/// it: every sum runs in a fixed order (core/portable_math.h).
 template <class T>
 struct Aligned64 {
   using value_type = T;
-  static constexpr std::align_val_t kAlign{64};  // at least Eigen's widest packet (AVX-512)
+  static constexpr std::align_val_t kAlign{64};  // one AVX-512 register
   Aligned64() = default;
   template <class U>
   Aligned64(const Aligned64<U>&) {}

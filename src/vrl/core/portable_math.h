@@ -1,0 +1,81 @@
+#pragma once
+// Arithmetic whose result does not depend on the instruction set the build targets.
+
+#include <bit>
+#include <cstdint>
+#include <limits>
+
+namespace vrl::core {
+
+/// e^x, the same bits in every build: baseline x86-64, x86-64-v3 or AVX-512, vectorised or not.
+/// Cody-Waite reduction x = n ln2 + r with |r| <= ln2/2, then a degree-13 Taylor polynomial in
+/// Horner form (truncation below 0.01 ulp; measured error within 2 ulp of std::exp). Every
+/// operation is a plain IEEE add or multiply, so the build must not contract them into FMAs
+/// (vrl builds with -ffp-contract=off). Results below 2^-1022 (x < -708.39) flush to +0 and
+/// results above DBL_MAX are +inf; a NaN stays NaN. Branch-free, so loops over it vectorise.
+inline double portable_exp(double x) {
+  constexpr double kLog2e = 1.4426950408889634;
+  // ln 2 split so that n * kLn2Hi is exact for |n| < 2^11
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  // adding 1.5 * 2^52 rounds to the nearest integer (ties to even) in the low mantissa bits
+  constexpr double kShift = 0x1.8p52;
+  constexpr double kUnderflow = -708.39;  // e^x < 2^-1022 below this
+  constexpr double kOverflow = 709.78;    // e^x > DBL_MAX above this
+
+  const double xc = x < kUnderflow ? kUnderflow : (x > kOverflow ? kOverflow : x);
+  const double kd = xc * kLog2e + kShift;
+  const double n = kd - kShift;
+  const double r = (xc - n * kLn2Hi) - n * kLn2Lo;
+  // 1/k! for k = 13 .. 2
+  double p = 1.6059043836821613e-10;
+  p = p * r + 2.08767569878681e-09;
+  p = p * r + 2.505210838544172e-08;
+  p = p * r + 2.755731922398589e-07;
+  p = p * r + 2.7557319223985893e-06;
+  p = p * r + 2.48015873015873e-05;
+  p = p * r + 0.0001984126984126984;
+  p = p * r + 0.001388888888888889;
+  p = p * r + 0.008333333333333333;
+  p = p * r + 0.041666666666666664;
+  p = p * r + 0.16666666666666666;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  // 2^n from the integer in kd's low bits: n lies in [-1022, 1024] after the clamp
+  const std::int64_t ni = static_cast<std::int64_t>(std::bit_cast<std::uint64_t>(kd) & 0xFFFFFFFFFFFFFull) -
+                          static_cast<std::int64_t>(0x8000000000000ull);
+  // n = 1024 is split as 2 * 2^1023 so that the scale stays a normal number
+  const std::int64_t n1 = ni > 1023 ? 1023 : ni;
+  const double scale = std::bit_cast<double>(static_cast<std::uint64_t>(n1 + 1023) << 52);
+  double y = p * scale;
+  y = ni > 1023 ? y * 2.0 : y;
+  y = x < kUnderflow ? 0.0 : y;
+  y = x > kOverflow ? std::numeric_limits<double>::infinity() : y;
+  return x != x ? x : y;
+}
+
+/// Sum of n doubles in a fixed order that no compiler flag or vector width changes: eight
+/// running partial sums over the index modulo 8, added pairwise at the end.
+inline double portable_sum(const double* a, int n) {
+  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int k = 0;
+  for (; k + 8 <= n; k += 8) {
+    for (int j = 0; j < 8; ++j) acc[j] += a[k + j];
+  }
+  for (int j = 0; k < n; ++k, ++j) acc[j] += a[k];
+  return ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+}
+
+/// Dot product of two n-vectors in portable_sum's fixed order.
+inline double portable_dot(const double* a, const double* b, int n) {
+  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int k = 0;
+  for (; k + 8 <= n; k += 8) {
+    for (int j = 0; j < 8; ++j) acc[j] += a[k + j] * b[k + j];
+  }
+  for (int j = 0; k < n; ++k, ++j) acc[j] += a[k] * b[k];
+  return ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+}
+
+}  // namespace vrl::core
