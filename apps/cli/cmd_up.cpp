@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -85,9 +86,17 @@ std::string describe(int status) {
 void spawn(Child& c, const std::string& exe, const std::string& log_path) {
   int p[2];
   VRL_CHECK(pipe(p) == 0);
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   VRL_CHECK(pid >= 0);
   if (pid == 0) {
+    // a node must not outlive its supervisor (vrl up killed by SIGKILL would leave it holding
+    // its port): the kernel sends SIGTERM, which a node obeys by its safe state and exit. The
+    // parent may have died before prctl, which getppid tells.
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(1);
+    // and its status lines to a dead supervisor's pipe must not kill it before its safe state
+    signal(SIGPIPE, SIG_IGN);
     // child: its own process group, so the terminal's Ctrl-C reaches only vrl up, which forwards it
     setpgid(0, 0);
     dup2(p[1], STDOUT_FILENO);

@@ -10,6 +10,8 @@
   bridge VRL  the Python device bridge of examples/ plays the device of a run
   sigint VRL  Ctrl-C (SIGINT) or SIGTERM ends a node cleanly: its safe state first, exit 0
   trackerbridge VRL  the Python tracker bridge of examples/ plays the tracker of a real-stage run
+  orphans VRL kill -9 of vrl up: its nodes and learner end on their own (safe state, files
+              written) and free their ports
   view VRL    vrl up --view: the learner's live view streams frames and a growing hold-time curve
               over HTTP, paced, and the run is the one vrl learn makes
 """
@@ -276,6 +278,62 @@ def case_trackerbridge(vrl, tmp):
         bridge.terminate()
         bridge.wait(timeout=10)
     print(f"the Python tracker bridge played the tracker for 10 trials ({s['steps']} control steps)")
+
+
+def alive(pid):
+    """True while `pid` runs (a zombie, ended but not yet reaped by its new parent, has ended)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def port_open(port):
+    import socket
+    with socket.socket() as s:
+        s.settimeout(1.0)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def case_orphans(vrl, tmp):
+    out = os.path.join(tmp, "orphans")
+    p = up(vrl, out, "--max-trials", "100000")
+    try:
+        wait_trials(out, 3)
+        kids = {role: node_pid(p.pid, role) for role in ("robot", "device", "virtual", "learner")}
+        ports = {}
+        for role in ("robot", "device", "virtual"):
+            m = re.search(r"listening on tcp://127\.0\.0\.1:(\d+)", read(os.path.join(out, "logs", f"{role}.log")).decode())
+            if not m:
+                fail(f"no port in the {role} node's log")
+            ports[role] = int(m.group(1))
+        # the supervisor dies without a chance to clean up
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=10)
+        end = time.time() + 30
+        while time.time() < end and any(alive(pid) for pid in kids.values()):
+            time.sleep(0.05)
+        left = {role: pid for role, pid in kids.items() if alive(pid)}
+        if left:
+            fail(f"still running 30 s after vrl up was killed: {left}")
+    finally:
+        if p.poll() is None:
+            p.kill()
+        for pid in locals().get("kids", {}).values():
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+    busy = [role for role, port in ports.items() if port_open(port)]
+    if busy:
+        fail(f"ports still open after the nodes ended: {busy}")
+    robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
+    if "exit:" not in robot_log:
+        fail(f"the robot node did not end through its safe state:\n{robot_log[-800:]}")
+    summary = json.loads(read(os.path.join(out, "summary.json")))
+    if not summary.get("interrupted"):
+        fail(f"the learner did not end its run cleanly: {summary}")
+    print(f"killed vrl up: robot, device, virtual and learner ended on their own, ports {sorted(ports.values())} "
+          f"closed, summary.json written after {summary['trials']} trials")
 
 
 def case_view(vrl, tmp):
