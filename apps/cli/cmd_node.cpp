@@ -68,10 +68,11 @@ int run_server(const NodeArgs& a, net::pb::Role role) {
   zmq::context_t ctx(1);
   net::EventLog log(a.role);
   if (!a.log.empty()) log.open(a.log);
-  auto node = net::make_node(role, c.net, log);
+  auto node = net::make_node(role, c.net, log, c.hardware.arm.model_path);
   const int offset = net::port_offset(role);
   const int port = a.port >= 0 ? a.port : (c.net.base_port == 0 ? 0 : c.net.base_port + offset);
-  net::Server server(ctx, c.net.bind_host, port, net::ServerSecurity{a.key, a.allow},
+  // refused client keys go to the event log (and so to --log), throttled
+  net::Server server(ctx, c.net.bind_host, port, net::ServerSecurity{a.key, a.allow, log.security_log()},
                      static_cast<std::size_t>(c.net.max_message_bytes));
   log.log(fmt::format("listening on {}{}", server.endpoint(), server.curve() ? " (CURVE)" : ""));
   announce(fmt::format("ready {} {}", a.role, server.endpoint()));
@@ -145,7 +146,7 @@ int run_learner(const NodeArgs& a) {
     for (const auto& l : env.link_stats()) {
       links.push_back({{"role", l.role}, {"requests", l.requests}, {"timeouts", l.timeouts},
                        {"rejected_replies", l.rejected_replies}, {"sessions", l.sessions},
-                       {"rejected_frames", l.rejected_frames}});
+                       {"rejected_frames", l.rejected_frames}, {"rejected_readings", l.rejected_readings}});
     }
     if (c.net.clock == "realtime") {
       std::vector<double> late, cycle, lat;

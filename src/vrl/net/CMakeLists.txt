@@ -17,7 +17,7 @@ add_library(vrl::net ALIAS vrl_net)
 target_link_libraries(vrl_net PUBLIC vrl::experiment vrl_net_proto cppzmq Threads::Threads PRIVATE fmt::fmt)
 
 vrl_test(net_test test/protocol_test.cpp test/guard_test.cpp test/nodes_test.cpp test/transport_test.cpp
-         test/tracker_test.cpp
+         test/tracker_test.cpp test/trust_test.cpp
          LIBS vrl::net)
 
 # libFuzzer target on message decoding (clang only): cmake -DVRL_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++
@@ -27,14 +27,14 @@ if(VRL_FUZZ)
   target_compile_options(net_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(net_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
   target_include_directories(net_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(net_fuzz PRIVATE vrl_net_proto)
+  target_link_libraries(net_fuzz PRIVATE vrl_net_proto fmt::fmt)
   set_target_properties(net_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endif()
 
 # runs across real processes over loopback (src/vrl/net/test/process_test.py); Debian's python3
 if(VRL_BUILD_TESTS)
   set(_vrl_pt ${CMAKE_CURRENT_SOURCE_DIR}/test/process_test.py)
-  foreach(_case equal real kill tracker stall curve bridge trackerbridge sigint view)
+  foreach(_case equal real kill tracker stall curve bridge trackerbridge sigint view orphans)
     add_test(NAME net.process.${_case} COMMAND /usr/bin/python3 ${_vrl_pt} ${_case} $<TARGET_FILE:vrl>)
     set_tests_properties(net.process.${_case} PROPERTIES TIMEOUT 180
       ENVIRONMENT "VRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

@@ -4,9 +4,10 @@
 
 namespace vrl::net {
 
-std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log) {
+std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log,
+                                     const std::string& robot_model_path) {
   switch (role) {
-    case pb::ROBOT: return std::make_unique<RobotNode>(local, log);
+    case pb::ROBOT: return std::make_unique<RobotNode>(local, log, robot_model_path);
     case pb::DEVICE: return std::make_unique<DeviceNode>(log);
     case pb::VIRTUAL: return std::make_unique<VirtualNode>(log);
     case pb::TRACKER: return std::make_unique<TrackerNode>(log);
@@ -21,7 +22,10 @@ NodeThread::NodeThread(pb::Role role, const experiment::NetParams& local, const 
     : ctx_(std::make_unique<zmq::context_t>(1)), log_(std::string(role_name(role))) {
   log_.set_echo(echo);
   node_ = make_node(role, local, log_);
-  server_ = std::make_unique<Server>(*ctx_, local.bind_host, port, sec, static_cast<std::size_t>(local.max_message_bytes));
+  // refused client keys go to the node's event log
+  ServerSecurity own = sec;
+  if (!own.log) own.log = log_.security_log();
+  server_ = std::make_unique<Server>(*ctx_, local.bind_host, port, own, static_cast<std::size_t>(local.max_message_bytes));
   endpoint_ = server_->endpoint();
   thread_ = std::thread([this] {
     ServeOptions o;

@@ -16,7 +16,9 @@ namespace vrl::net {
 
 /// Builds the node for `role` (robot, device, virtual or tracker). Throws core::InputError for
 /// another role.
-std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log);
+/// `robot_model_path` is the robot's own arm.model_path (empty: the bundled model).
+std::unique_ptr<NodeLogic> make_node(pb::Role role, const experiment::NetParams& local, EventLog& log,
+                                     const std::string& robot_model_path = {});
 
 class NodeThread {
  public:
@@ -38,7 +40,8 @@ class NodeThread {
   std::string state() const;
   /// The loop's counters; complete once quit() returned.
   ServeStats stats() const;
-  std::uint64_t refused_clients() const { return refused_.load(); }
+  /// Clients refused by CURVE so far (call from the thread that owns the NodeThread).
+  std::uint64_t refused_clients() const { return server_ ? server_->refused_clients() : refused_.load(); }
   EventLog& log() { return log_; }
 
  private:

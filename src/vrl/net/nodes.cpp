@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
@@ -46,7 +47,8 @@ int port_offset(pb::Role role) {
   return 0;
 }
 
-experiment::Config config_from_toml(const std::string& text, const std::string& source) {
+experiment::Config config_from_toml(const std::string& text, const std::string& source,
+                                    const std::function<void(experiment::Config&)>& before_validate) {
   toml::table table;
   try {
     table = toml::parse(text, source);
@@ -57,6 +59,7 @@ experiment::Config config_from_toml(const std::string& text, const std::string& 
   core::TomlReader reader(table, source);
   experiment::visit(reader, c);
   reader.reject_unknown_keys();
+  if (before_validate) before_validate(c);
   experiment::validate(c);
   validate(c.net);
   return c;
@@ -75,6 +78,7 @@ void EventLog::open(const std::string& path) {
 }
 
 void EventLog::log(std::string_view cause) {
+  std::lock_guard<std::mutex> lock(mu_);
   ++count_;
   const double t = monotonic_s();
   if (echo_) std::fprintf(stderr, "[%.3f] %s: %.*s\n", t, node_.c_str(), static_cast<int>(cause.size()), cause.data());
@@ -146,6 +150,37 @@ void SetPointGuard::accept(const pb::SetPoint& sp) {
 
 namespace {
 
+// the longest free text (reason, event) a node puts in a reply
+constexpr std::size_t kMaxTextBytes = 1024;
+
+// The largest RobotState envelope a session with `n` physics steps per period can send: every
+// varint at its widest, the truth arrays full, and an event of the longest text ("refused: the
+// arm is ... (" around a bounded cause).
+std::size_t robot_reply_bound(int n, bool with_pole) {
+  pb::Envelope e;
+  e.set_protocol(kProtocolVersion);
+  e.set_seq(~std::uint64_t{0});
+  e.set_stamp_s(1.0);
+  e.set_session(~std::uint64_t{0});
+  e.set_reply_to(~std::uint64_t{0});
+  auto* s = e.mutable_robot_state();
+  s->set_period(std::numeric_limits<std::int64_t>::min());
+  s->set_t_s(1.0);
+  s->set_hand_x_m(1.0);
+  s->set_hand_xdot_m_s(1.0);
+  s->set_state(pb::ARM_ESTOPPED);
+  s->set_event(std::string(2 * kMaxTextBytes, 'x'));
+  s->set_source_stamp_s(1.0);
+  s->mutable_truth_t_s()->Resize(n, 1.0);
+  s->mutable_truth_x_m()->Resize(n, 1.0);
+  s->mutable_truth_z_m()->Resize(n, 1.0);
+  if (with_pole) {
+    s->mutable_truth_hand_marker_m()->Resize(3 * n, 1.0);
+    s->mutable_truth_tip_marker_m()->Resize(3 * n, 1.0);
+  }
+  return e.ByteSizeLong();
+}
+
 std::string_view arm_state_name(pb::ArmState s) {
   switch (s) {
     case pb::ARM_INACTIVE: return "inactive";
@@ -156,9 +191,16 @@ std::string_view arm_state_name(pb::ArmState s) {
   }
 }
 
+// a text a peer can make long (a Stop's reason, a config error naming a key) is cut here, so
+// that no reply can outgrow the frame limit because of it
+std::string bounded(std::string_view text) {
+  if (text.size() <= kMaxTextBytes) return std::string(text);
+  return std::string(text.substr(0, kMaxTextBytes - 20)) + " ... (cut)";
+}
+
 void set_refused(pb::Envelope& reply, std::string_view reason) {
   auto* r = reply.mutable_refused();
-  r->set_reason(std::string(reason));
+  r->set_reason(bounded(reason));
   r->set_protocol_min(kProtocolMinVersion);
   r->set_protocol_max(kProtocolVersion);
 }
@@ -172,17 +214,48 @@ std::string body_name(const pb::Envelope& e) {
 
 }  // namespace
 
-RobotNode::RobotNode(const experiment::NetParams& local, EventLog& log) : local_(local), log_(log) {
+RobotNode::RobotNode(const experiment::NetParams& local, EventLog& log, std::string own_model_path)
+    : local_(local), log_(log), own_model_path_(std::move(own_model_path)) {
   validate(local_);
 }
 
 RobotNode::~RobotNode() = default;
 
 std::string RobotNode::open(const pb::Hello& hello) {
+  world_.reset();
   try {
-    cfg_ = config_from_toml(hello.config_toml(), "the learner's config");
-    // the real stage's arm carries the pole, as the embedded RealEnv's does
-    with_pole_ = cfg_.run.env == "real";
+    // the node opens only its own model: a client must not make it read a file of its choice
+    // (one answer whether the path exists or not, given before validation looks at any file)
+    cfg_ = config_from_toml(hello.config_toml(), "the learner's config", [&](experiment::Config& c) {
+      const std::string& asked = c.hardware.arm.model_path;
+      if (!asked.empty() && asked != own_model_path_) {
+        throw core::InputError(fmt::format(
+            "arm.model_path '{}' is not this robot node's model (it uses {}); leave arm.model_path empty, or start "
+            "the robot node with that model (--set arm.model_path=...)",
+            bounded(asked), own_model_path_.empty() ? std::string("the bundled model") : "'" + own_model_path_ + "'"));
+      }
+      c.hardware.arm.model_path = own_model_path_;
+    });
+  } catch (const core::InputError& e) {
+    return std::string("robot cannot start the run: ") + e.what();
+  }
+  // the real stage's arm carries the pole, as the embedded RealEnv's does
+  with_pole_ = cfg_.run.env == "real";
+  physics_per_control_ = core::steps_per(cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s);
+  // every RobotState of the session must fit the frames both ends accept: refused here, with
+  // the settings to change, rather than found out mid-trial by a reply that cannot be sent
+  const std::size_t limit =
+      static_cast<std::size_t>(std::min(local_.max_message_bytes, cfg_.net.max_message_bytes));
+  const std::size_t need = robot_reply_bound(physics_per_control_, with_pole_);
+  if (need > limit) {
+    return fmt::format(
+        "robot cannot start the run: its replies would take up to {} bytes ({} physics steps of {} s per {} s "
+        "control period{}), more than the frame limit of {} bytes (net.max_message_bytes, the smaller of the "
+        "learner's and the robot node's); raise timing.physics_dt_s, or net.max_message_bytes on both",
+        need, physics_per_control_, cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s,
+        with_pole_ ? ", with the pole's marker truth" : "", limit);
+  }
+  try {
     world_ = std::make_unique<physics::ArmWorld>(envs::arm_params(cfg_.hardware, cfg_.timing, with_pole_));
   } catch (const core::InputError& e) {
     world_.reset();
@@ -195,7 +268,6 @@ std::string RobotNode::open(const pb::Hello& hello) {
   guard_ = std::make_unique<SetPointGuard>(eff, cfg_.timing.control_dt_s);
   local_ = eff;
   lockstep_ = hello.clock() != pb::REALTIME;
-  physics_per_control_ = core::steps_per(cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s);
   state_ = pb::ARM_INACTIVE;
   return {};
 }
@@ -218,12 +290,12 @@ void RobotNode::controlled_stop(pb::ArmState to, std::string_view cause) {
   }
   if (state_ == pb::ARM_ESTOPPED) to = pb::ARM_ESTOPPED;  // a stop is only lifted by a new session
   state_ = to;
-  event_ = std::string(cause);
+  event_ = bounded(cause);
   log_.log(fmt::format("safety: {} -> arm {}", cause, arm_state_name(state_)));
 }
 
 void RobotNode::stop(std::string_view reason) {
-  controlled_stop(pb::ARM_ESTOPPED, fmt::format("stop requested: {}", reason));
+  controlled_stop(pb::ARM_ESTOPPED, fmt::format("stop requested: {}", bounded(reason)));
 }
 
 void RobotNode::tick(double now_s) {
@@ -635,6 +707,14 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
       last_seq = req->seq();
       node.handle(*req, now, out);
       if (out.has_refused()) ++stats.refused;
+    }
+    // a request may imply a reply larger than a frame (many truth samples): refused, never sent
+    if (const std::size_t n = out.ByteSizeLong(); n > server.max_bytes()) {
+      const auto why = fmt::format("the {} reply would take {} bytes, more than the frame limit of {} bytes "
+                                   "(net.max_message_bytes)", body_name(out), n, server.max_bytes());
+      log.log(why);
+      set_refused(out, why);
+      ++stats.refused;
     }
     server.reply(out);
     report();

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,10 +37,14 @@ int port_offset(pb::Role role);
 
 /// A config from TOML text (as sent in Hello.config_toml): defaults, then the text. Throws
 /// core::InputError naming the problem, with `source` as the file name in messages.
-experiment::Config config_from_toml(const std::string& text, const std::string& source);
+/// `before_validate`, when given, sees (and may change or refuse, by throwing) the config before
+/// it is validated, which may look at files it names.
+experiment::Config config_from_toml(const std::string& text, const std::string& source,
+                                    const std::function<void(experiment::Config&)>& before_validate = {});
 
 /// Where safety events and link faults go: one line each, "<clock> <node>: <cause>", to
-/// stderr and, when opened, to a file that is flushed at every line.
+/// stderr and, when opened, to a file that is flushed at every line. Safe to call from several
+/// threads (a server's authenticator logs refused clients from its own).
 class EventLog {
  public:
   explicit EventLog(std::string node) : node_(std::move(node)) {}
@@ -50,14 +55,19 @@ class EventLog {
   void open(const std::string& path);
   void log(std::string_view cause);
   /// Events logged so far.
-  std::uint64_t count() const { return count_; }
+  std::uint64_t count() const { return count_.load(); }
   /// When false, lines go only to the file.
   void set_echo(bool echo) { echo_ = echo; }
+  /// A callback for a server's security events (ServerSecurity::log) that logs here.
+  SecurityLog security_log() {
+    return [this](const std::string& line) { log(line); };
+  }
 
  private:
   std::string node_;
+  std::mutex mu_;
   std::FILE* file_ = nullptr;
-  std::uint64_t count_ = 0;
+  std::atomic<std::uint64_t> count_{0};
   bool echo_ = true;
 };
 
@@ -117,7 +127,9 @@ class SetPointGuard {
 /// Safety limits and the watchdog come from the node's own config, never from the client.
 class RobotNode final : public NodeLogic {
  public:
-  RobotNode(const experiment::NetParams& local, EventLog& log);
+  /// `own_model_path` is the node's own arm.model_path (empty: the bundled model); a session
+  /// that names another model is refused.
+  RobotNode(const experiment::NetParams& local, EventLog& log, std::string own_model_path = {});
   ~RobotNode() override;
   pb::Role role() const override { return pb::ROBOT; }
   std::string open(const pb::Hello& hello) override;
@@ -133,6 +145,7 @@ class RobotNode final : public NodeLogic {
 
   experiment::NetParams local_;
   EventLog& log_;
+  std::string own_model_path_;
   std::unique_ptr<physics::ArmWorld> world_;
   std::unique_ptr<SetPointGuard> guard_;
   experiment::Config cfg_;

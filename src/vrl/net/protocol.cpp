@@ -3,6 +3,8 @@
 #include <google/protobuf/arena.h>
 #include <google/protobuf/stubs/logging.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <vector>
 
@@ -244,6 +246,30 @@ std::string check_frame(const pb::TrackerFrame& f, std::uint64_t last_seq, doubl
   if (f.t_capture_s() > t_s + 1e-9) {
     return "tracker frame " + std::to_string(f.frame_seq()) + " was captured at " + std::to_string(f.t_capture_s()) +
            " s, after the period's end (" + std::to_string(t_s) + " s)";
+  }
+  return {};
+}
+
+std::string check_reading(bool valid, std::uint64_t seq, double t_capture_s, std::uint64_t last_seq,
+                          double last_t_capture_s, double t_s) {
+  if (!valid) return {};
+  if (!finite(t_capture_s)) return "device reading with a non-finite capture time";
+  if (seq == 0) return "device reading with reading_seq 0 (the first reading of a trial is 1)";
+  if (seq == last_seq) {
+    if (t_capture_s != last_t_capture_s) {
+      return fmt::format("device reading_seq {} repeated with another capture time ({} s, was {} s)", seq,
+                         t_capture_s, last_t_capture_s);
+    }
+    return {};  // no new reading
+  }
+  if (seq < last_seq) return fmt::format("device reading_seq {} went backwards (last was {})", seq, last_seq);
+  if (last_seq != 0 && !(t_capture_s > last_t_capture_s)) {
+    return fmt::format("device reading {} was captured at {} s, not after the previous reading ({} s)", seq,
+                       t_capture_s, last_t_capture_s);
+  }
+  if (t_capture_s > t_s + 1e-9) {
+    return fmt::format("device reading {} was captured at {} s, after the period's end ({} s)", seq, t_capture_s,
+                       t_s);
   }
   return {};
 }

@@ -103,4 +103,11 @@ std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max, std::uin
 /// period's end), and a visible marker must have finite coordinates.
 std::string check_frame(const pb::TrackerFrame& f, std::uint64_t last_seq, double last_t_capture_s, double t_s);
 
+/// Why one device reading (the newest one of a DeviceReading, or an entry of its stream_*) must
+/// not reach the virtual space, or an empty string. An invalid reading carries nothing and passes.
+/// A valid one must either repeat the last one accepted exactly (the same `seq` and capture time:
+/// "no new reading"), or be newer in both; and it must be captured no later than `t_s`.
+std::string check_reading(bool valid, std::uint64_t seq, double t_capture_s, std::uint64_t last_seq,
+                          double last_t_capture_s, double t_s);
+
 }  // namespace vrl::net

@@ -20,9 +20,23 @@ struct RemoteEnv::Link {
   std::unique_ptr<Client> client;
   std::uint64_t session = 0;
   bool up = false;
-  double offset_s = 0.0;  // the node's monotonic clock minus ours, estimated at Hello
+  // the node's monotonic clock minus ours, from the exchange of the session with the shortest
+  // round trip so far (a reply held up by a stall says little about the offset: its error is up
+  // to half the round trip)
+  double offset_s = 0.0;
+  double best_rtt_s = 1e300;
   pb::Envelope hello, trial, work, heartbeat, stop;
   LinkStats stats;
+  void sample_offset(double t0, double t1, double server_s) {
+    if (t1 - t0 < best_rtt_s) {
+      best_rtt_s = t1 - t0;
+      offset_s = server_s - 0.5 * (t0 + t1);
+    }
+  }
+  // the node's monotonic stamp on our clock; how far it may lie ahead of ours, given the offset's
+  // error, before it is a stamp from the future
+  double local(double stamp_s) const { return stamp_s - offset_s; }
+  double slack_s(double extra_s) const { return 0.5 * best_rtt_s + extra_s; }
 };
 
 RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
@@ -85,7 +99,7 @@ std::vector<LinkStats> RemoteEnv::link_stats() const {
   std::vector<LinkStats> out;
   for (const auto& l : links_) {
     auto s = l->stats;
-    s.rejected_replies = l->client->rejects().total();
+    s.rejected_replies = l->client->rejects().total() + l->client->replayed_replies();
     out.push_back(s);
   }
   return out;
@@ -127,7 +141,8 @@ bool RemoteEnv::open(Link& l, double deadline_s) {
       // every later message of the session speaks the version agreed
       l.client->set_protocol(w.protocol());
       l.session = w.session();
-      l.offset_s = w.server_time_s() - 0.5 * (t0 + t1);
+      l.best_rtt_s = 1e300;
+      l.sample_offset(t0, t1, w.server_time_s());
       l.up = true;
       ++l.stats.sessions;
       return true;
@@ -167,13 +182,42 @@ void RemoteEnv::lose(Link& l, const std::string& why) {
 const pb::Envelope* RemoteEnv::exchange(Link& l, pb::Envelope& req) {
   req.set_session(l.session);
   ++l.stats.requests;
+  const auto before = l.client->rejects();
+  const double t0 = monotonic_s();
   const pb::Envelope* r = l.client->request(req, c_.net.reply_timeout_s);
+  const double t1 = monotonic_s();
   if (r == nullptr) {
+    if (const auto n = l.client->oversized_request(); n > 0) {
+      lose(l, fmt::format("the request to the {} node at {} would take {} bytes, more than the frame limit of {} "
+                          "bytes (net.max_message_bytes)",
+                          role_name(l.role), l.client->endpoint(), n, c_.net.max_message_bytes));
+      return nullptr;
+    }
     ++l.stats.timeouts;
+    if (const auto k = l.client->rejected_in_request(); k > 0) {
+      // it answered, but nothing it sent could be taken: say so, not that it was silent
+      const auto& now = l.client->rejects();
+      std::string causes;
+      const auto add = [&](std::uint64_t a, std::uint64_t b, const char* what) {
+        if (a > b) causes += fmt::format("{}{} {}", causes.empty() ? "" : ", ", a - b, what);
+      };
+      add(now.oversized, before.oversized, "oversized");
+      add(now.malformed, before.malformed, "malformed");
+      add(now.version, before.version, "of another version");
+      add(now.no_body, before.no_body, "without a body");
+      add(now.bad_value, before.bad_value, "with a bad value");
+      const auto decoded = now.total() - before.total();
+      if (k > decoded) causes += fmt::format("{}{} replayed (seq not larger than the last)", causes.empty() ? "" : ", ",
+                                             k - decoded);
+      lose(l, fmt::format("the {} node at {} sent no acceptable reply within {} s ({} rejected: {})",
+                          role_name(l.role), l.client->endpoint(), c_.net.reply_timeout_s, k, causes));
+      return nullptr;
+    }
     lose(l, fmt::format("the {} node at {} went silent (no reply within {} s)", role_name(l.role),
                         l.client->endpoint(), c_.net.reply_timeout_s));
     return nullptr;
   }
+  l.sample_offset(t0, t1, r->stamp_s());
   if (r->has_refused()) {
     fault_ = fmt::format("the {} node refused a request: {}", role_name(l.role), r->refused().reason());
     if (options_.log) options_.log->log(fault_);
@@ -231,17 +275,52 @@ bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::Ro
     lose(device, "the device node answered with the wrong message");
     return false;
   }
-  if (!r->device_reading().error().empty()) {
-    fault_ = "device: " + r->device_reading().error();
+  const auto& dr = r->device_reading();
+  if (!dr.error().empty()) {
+    fault_ = "device: " + dr.error();
+    if (options_.log) options_.log->log("fault: the device reports an error: " + dr.error());
     pending_fault_ = true;
     return false;
   }
-  const double reading_stamp = r->device_reading().source_stamp_s() - device.offset_s;
-  // virtual space: the reading in, the state the learner sees out
+  // virtual space: the reading in, the state the learner sees out; a reading that fails its
+  // checks is forwarded as no reading (as a dropout), counted and logged
   auto* vi = virt.work.mutable_virtual_input();
   vi->set_period(index);
   vi->set_t_s(t_end_s);
-  *vi->mutable_reading() = r->device_reading();
+  *vi->mutable_reading() = dr;
+  auto* fwd = vi->mutable_reading();
+  const double reading_stamp = device.local(dr.source_stamp_s());
+  const double now = monotonic_s();
+  const bool stamp_ok = reading_stamp <= now + device.slack_s(c_.net.max_data_age_s);
+  if (!stamp_ok) {
+    reject(device, device.stats.rejected_readings, "device reading",
+           fmt::format("the device's reading of period {} is stamped {:.3f} s in the future (source_stamp_s)", index,
+                       reading_stamp - now));
+    fwd->set_valid(false);
+    for (int i = 0; i < fwd->stream_valid_size(); ++i) fwd->set_stream_valid(i, false);
+  } else {
+    stream_entries_ += static_cast<std::uint64_t>(dr.stream_t_capture_s_size());
+    for (int i = 0; i < dr.stream_t_capture_s_size(); ++i) {
+      const auto why = check_reading(dr.stream_valid(i), dr.stream_seq(i), dr.stream_t_capture_s(i),
+                                     last_stream_seq_, last_stream_t_s_, t_end_s);
+      if (!why.empty()) {
+        reject(device, device.stats.rejected_readings, "device reading", "stream_*: " + why);
+        fwd->set_stream_valid(i, false);
+      } else if (dr.stream_valid(i)) {
+        last_stream_seq_ = dr.stream_seq(i);
+        last_stream_t_s_ = dr.stream_t_capture_s(i);
+      }
+    }
+    const auto why = check_reading(dr.valid(), dr.reading_seq(), dr.t_capture_s(), last_reading_seq_,
+                                   last_reading_t_s_, t_end_s);
+    if (!why.empty()) {
+      reject(device, device.stats.rejected_readings, "device reading", why);
+      fwd->set_valid(false);
+    } else if (dr.valid()) {
+      last_reading_seq_ = dr.reading_seq();
+      last_reading_t_s_ = dr.t_capture_s();
+    }
+  }
   r = exchange(virt, virt.work);
   if (r == nullptr) return false;
   if (!r->has_virtual_state()) {
@@ -253,9 +332,17 @@ bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::Ro
   if (obs_valid_) {
     obs_ = {vs.theta_rad(), vs.theta_dot_rad_s(), vs.x_m(), vs.x_dot_m_s()};
     x_measured_m = vs.x_m();
-    obs_stamp_s_ = reading_stamp;
+    // the state's age is that of the newest reading behind it: a refused one is not
+    if (stamp_ok) obs_stamp_s_ = reading_stamp;
   }
   return true;
+}
+
+void RemoteEnv::reject(Link& /*l*/, std::uint64_t& counter, std::string_view what, const std::string& why) {
+  const auto k = ++counter;
+  if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
+    options_.log->log(fmt::format("rejected a {} ({} so far): {}", what, k, why));
+  }
 }
 
 bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m) {
@@ -284,18 +371,27 @@ bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::Robot
   const auto& tf = r->tracker_frames();
   if (!tf.error().empty()) {
     fault_ = "tracker: " + tf.error();
+    if (options_.log) options_.log->log("fault: the tracker reports an error: " + tf.error());
     pending_fault_ = true;
     return false;
   }
+  const double frames_stamp = tracker.local(tf.source_stamp_s());
+  const double now = monotonic_s();
+  const bool stamp_ok = frames_stamp <= now + tracker.slack_s(c_.net.max_data_age_s);
+  if (!stamp_ok) {
+    // a message from the future: none of its frames is believed
+    reject(tracker, tracker.stats.rejected_frames, "tracker frame",
+           fmt::format("the tracker's frames of period {} are stamped {:.3f} s in the future (source_stamp_s); "
+                       "{} dropped",
+                       index, frames_stamp - now, tf.frames_size()));
+  }
   for (const auto& f : tf.frames()) {
+    if (!stamp_ok) break;
     // a frame the estimator cannot take (out of order, from the future, NaN while visible) is
     // dropped and counted; the estimator then sees a missing frame, as on a dropout
     const std::string why = check_frame(f, last_frame_seq_, last_frame_t_s_, t_end_s);
     if (!why.empty()) {
-      const auto k = ++tracker.stats.rejected_frames;
-      if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
-        options_.log->log(fmt::format("rejected a tracker frame ({} so far): {}", k, why));
-      }
+      reject(tracker, tracker.stats.rejected_frames, "tracker frame", why);
       continue;
     }
     last_frame_seq_ = f.frame_seq();
@@ -311,7 +407,7 @@ bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::Robot
   }
   // the estimator runs here, as in envs::RealEnv, so the numbers are the embedded run's
   obs_valid_ = real_->measure(t_end_s, obs_, x_measured_m);
-  if (obs_valid_) obs_stamp_s_ = tf.source_stamp_s() - tracker.offset_s;
+  if (obs_valid_ && stamp_ok) obs_stamp_s_ = frames_stamp;
   return true;
 }
 
@@ -348,6 +444,10 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
     last_frame_seq_ = 0;
     last_frame_t_s_ = 0.0;
   }
+  // the device restarts its counter at every TrialStart
+  last_stream_seq_ = last_reading_seq_ = 0;
+  last_stream_t_s_ = last_reading_t_s_ = 0.0;
+  stream_entries_ = 0;
   move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, c_.task.planner.move_duration_s);
   t_in_move_s_ = 0.0;
   period_ = 0;
@@ -362,6 +462,13 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
     if (!period(1 - p, t0, t0 + dt, true, 0.0, 0.0, x_meas)) return obs_;
   }
   t_s_ = 0.0;
+  if (!obs_valid_ && device_ != nullptr && c_.hardware.hand_accel == "fit" && stream_entries_ == 0) {
+    throw core::InputError(fmt::format(
+        "virtual environment: the device at {} sent no readings in DeviceReading.stream_* during the {} s "
+        "warm-up; hardware.hand_accel = \"fit\" needs them (the device's readings of each period, "
+        "docs/protocol.md section 5), or set hardware.hand_accel = \"difference\"",
+        device_->client->endpoint(), c_.hardware.warmup_s));
+  }
   if (!obs_valid_) {
     throw core::InputError(fmt::format("{} environment: no valid measurement after the {} s warm-up; raise "
                                        "hardware.warmup_s or the sensor rate",

@@ -62,6 +62,7 @@ struct LinkStats {
   std::uint64_t rejected_replies = 0;  ///< replies that failed decoding
   std::uint64_t sessions = 0;          ///< sessions opened (1 + reconnections)
   std::uint64_t rejected_frames = 0;   ///< tracker: frames refused by check_frame, never estimated from
+  std::uint64_t rejected_readings = 0; ///< device: readings refused by check_reading or for their stamp
 };
 
 class RemoteEnv final : public envs::Env {
@@ -98,6 +99,8 @@ class RemoteEnv final : public envs::Env {
   bool open(Link& l, double deadline_s);
   const pb::Envelope* exchange(Link& l, pb::Envelope& req);
   void lose(Link& l, const std::string& why);
+  // counts a refused reading or frame and logs it (the first ten, then every thousandth)
+  void reject(Link& l, std::uint64_t& counter, std::string_view what, const std::string& why);
   bool period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
               double& x_measured_m);
   // the measuring half of a period, after the robot's state
@@ -132,6 +135,10 @@ class RemoteEnv final : public envs::Env {
   devices::TrackerFrame frame_;
   std::uint64_t last_frame_seq_ = 0;
   double last_frame_t_s_ = 0.0;
+  // virtual: the last device readings accepted (stream_* and the newest), for check_reading
+  std::uint64_t last_stream_seq_ = 0, last_reading_seq_ = 0;
+  double last_stream_t_s_ = 0.0, last_reading_t_s_ = 0.0;
+  std::uint64_t stream_entries_ = 0;  // stream_* entries received in this trial
   int steps_per_decision_;
   robot::MinJerkMove move_;
   double t_in_move_s_ = 0.0;

@@ -2,6 +2,9 @@
 
 #include <sys/stat.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -134,8 +137,8 @@ bool is_loopback(const std::string& host) {
 
 // ---------------------------------------------------------------------------------------
 
-Authenticator::Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85)
-    : sock_(ctx, zmq::socket_type::rep), allowed_(std::move(allowed_z85)) {
+Authenticator::Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85, SecurityLog log)
+    : sock_(ctx, zmq::socket_type::rep), allowed_(std::move(allowed_z85)), log_(std::move(log)) {
   sock_.set(zmq::sockopt::linger, 0);
   sock_.bind("inproc://zeromq.zap.01");
   thread_ = std::thread([this] { run(); });
@@ -144,6 +147,36 @@ Authenticator::Authenticator(zmq::context_t& ctx, std::vector<std::string> allow
 Authenticator::~Authenticator() {
   quit_.store(true);
   thread_.join();
+  if (unlogged_ > 0) {
+    emit(fmt::format("security: {} more client key(s) refused, not logged one by one ({} refused in all)", unlogged_,
+                     refused_.load()));
+  }
+}
+
+void Authenticator::emit(const std::string& line) const {
+  if (log_) {
+    log_(line);
+  } else {
+    std::fprintf(stderr, "vrl: %s\n", line.c_str());
+  }
+}
+
+void Authenticator::note_refused(const std::string& client, const std::string& address) {
+  const auto n = refused_.fetch_add(1) + 1;
+  const double now = monotonic_s();
+  if (n <= kLoggedRefusals) {
+    emit(fmt::format("security: refused client key {} from {}: not in the allowed list", client, address));
+    last_line_s_ = now;
+    return;
+  }
+  ++unlogged_;
+  if (now - last_line_s_ >= kRefusalLogInterval_s) {
+    emit(fmt::format("security: refused client key {} from {}: not in the allowed list ({} refused since the last "
+                     "line, not logged one by one; {} in all)",
+                     client, address, unlogged_, n));
+    unlogged_ = 0;
+    last_line_s_ = now;
+  }
 }
 
 void Authenticator::run() {
@@ -163,11 +196,7 @@ void Authenticator::run() {
       client = z85;
       for (const auto& k : allowed_) ok = ok || k == client;
     }
-    if (!ok) {
-      refused_.fetch_add(1);
-      std::fprintf(stderr, "vrl: security: refused client key %s from %s: not in the allowed list\n",
-                   client.c_str(), parts.size() > 3 ? parts[3].to_string().c_str() : "?");
-    }
+    if (!ok) note_refused(client, parts.size() > 3 ? parts[3].to_string() : "?");
     const std::string id = parts.size() > 1 ? parts[1].to_string() : "";
     sock_.send(zmq::buffer(std::string("1.0")), zmq::send_flags::sndmore);
     sock_.send(zmq::buffer(id), zmq::send_flags::sndmore);
@@ -195,7 +224,7 @@ Server::Server(zmq::context_t& ctx, const std::string& host, int port, const Ser
   KeyPair own;
   if (curve) {
     own = read_key_file(sec.key_file, true);
-    auth_ = std::make_unique<Authenticator>(ctx, read_allowed_keys(sec.allow_file));
+    auth_ = std::make_unique<Authenticator>(ctx, read_allowed_keys(sec.allow_file), sec.log);
   }
   sock_ = zmq::socket_t(ctx, zmq::socket_type::router);
   sock_.set(zmq::sockopt::linger, 0);
@@ -290,8 +319,14 @@ const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
   // a Hello speaks the oldest version offered, which any peer that can agree on one decodes
   e.set_protocol(e.has_hello() ? e.hello().protocol_min() : protocol_);
   e.set_stamp_s(monotonic_s());
+  rejected_in_request_ = 0;
+  oversized_request_ = 0;
   const std::size_t n = encode(e, out_.data(), out_.size());
-  VRL_CHECK(n > 0);
+  if (n == 0) {
+    // a request built from a peer's data (a reading forwarded) may not fit: never sent
+    oversized_request_ = e.ByteSizeLong();
+    return nullptr;
+  }
   // dontwait: with no connection the request is queued by libzmq and the poll times out
   sock_.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
   sock_.send(zmq::const_buffer(out_.data(), n), zmq::send_flags::dontwait);
@@ -318,9 +353,23 @@ const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
     }
     if (!got) continue;
     const pb::Envelope* r = nullptr;
-    if (decoder_.decode(msg.data(), msg.size(), r) != DecodeStatus::kOk) continue;
+    if (decoder_.decode(msg.data(), msg.size(), r) != DecodeStatus::kOk) {
+      ++rejected_in_request_;
+      continue;
+    }
     // a Refused for a malformed request carries reply_to = 0 and is for us too
-    if (r->reply_to() == seq_ || (r->reply_to() == 0 && r->has_refused())) return r;
+    if (r->reply_to() == seq_ || (r->reply_to() == 0 && r->has_refused())) {
+      // a node's replies count up (docs/protocol.md, section 3): one whose seq does not is a
+      // replay, dropped as the node drops a replayed request. A Welcome starts the count anew
+      // (a restarted node counts from 1), and a refusal moves nothing, so neither is held to it.
+      if (!e.has_hello() && !r->has_refused() && r->seq() <= last_reply_seq_) {
+        ++replayed_;
+        ++rejected_in_request_;
+        continue;
+      }
+      last_reply_seq_ = e.has_hello() ? r->seq() : std::max(last_reply_seq_, r->seq());
+      return r;
+    }
     ++stale_;
   }
 }

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -42,10 +43,14 @@ std::vector<std::string> read_allowed_keys(const std::string& paths);
 /// True for 127.0.0.0/8, ::1 and "localhost".
 bool is_loopback(const std::string& host);
 
+/// Where a server's security events go (one line each; called from the authenticator's thread).
+using SecurityLog = std::function<void(const std::string&)>;
+
 /// Security of a server. With key_file empty the server is plain (loopback only).
 struct ServerSecurity {
   std::string key_file;    ///< this server's key pair (`vrl keygen`)
   std::string allow_file;  ///< allowed client public keys; required with key_file
+  SecurityLog log;         ///< refused clients, throttled; empty: stderr
 };
 
 /// Security of a client. With key_file empty the client is plain.
@@ -58,7 +63,12 @@ struct ClientSecurity {
 /// only when its public key is in the allowed list. Runs its own thread until destroyed.
 class Authenticator {
  public:
-  Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85);
+  /// Refused clients go to `log` (stderr when empty): the first kLoggedRefusals one by one,
+  /// then one line per kRefusalLogInterval_s with the count of those not logged, and a last
+  /// count when the authenticator ends, so that a flood of handshakes cannot flood the log.
+  Authenticator(zmq::context_t& ctx, std::vector<std::string> allowed_z85, SecurityLog log = {});
+  static constexpr std::uint64_t kLoggedRefusals = 10;
+  static constexpr double kRefusalLogInterval_s = 10.0;
   ~Authenticator();
   Authenticator(const Authenticator&) = delete;
   Authenticator& operator=(const Authenticator&) = delete;
@@ -67,8 +77,13 @@ class Authenticator {
 
  private:
   void run();
+  void note_refused(const std::string& client, const std::string& address);
+  void emit(const std::string& line) const;
   zmq::socket_t sock_;
   std::vector<std::string> allowed_;
+  SecurityLog log_;
+  std::uint64_t unlogged_ = 0;  // refused since the last line (the authenticator's thread only)
+  double last_line_s_ = 0.0;
   std::atomic<bool> quit_{false};
   std::atomic<std::uint64_t> refused_{0};
   std::thread thread_;
@@ -126,7 +141,9 @@ class Client {
 
   /// Sends `e` with the next sequence number and waits up to timeout_s for the reply that
   /// names it in reply_to. Replies to older requests are skipped; rejected frames are counted.
-  /// Returns null on timeout. The reply stays valid until the next request.
+  /// A reply whose own seq is not larger than the last reply's is dropped as a replay (except a
+  /// Welcome, which starts the count, and a Refused). Returns null on timeout, or at once when
+  /// `e` does not fit a frame (oversized_request()). The reply stays valid until the next request.
   const pb::Envelope* request(pb::Envelope& e, double timeout_s);
 
   /// Drops the connection and anything queued on it, and connects again.
@@ -139,6 +156,12 @@ class Client {
   const RejectCounts& rejects() const { return decoder_.rejects(); }
   /// Skipped replies to older requests.
   std::uint64_t stale_replies() const { return stale_; }
+  /// Replies to the current request whose seq did not grow (replays), dropped.
+  std::uint64_t replayed_replies() const { return replayed_; }
+  /// Replies the last request() received and dropped: failed decoding, or replayed.
+  std::uint64_t rejected_in_request() const { return rejected_in_request_; }
+  /// When the last request() was not sent because it did not fit a frame: its size; else 0.
+  std::size_t oversized_request() const { return oversized_request_; }
 
  private:
   void open();
@@ -153,6 +176,10 @@ class Client {
   std::vector<unsigned char> out_;
   std::uint64_t seq_ = 0;
   std::uint64_t stale_ = 0;
+  std::uint64_t last_reply_seq_ = 0;
+  std::uint64_t replayed_ = 0;
+  std::uint64_t rejected_in_request_ = 0;
+  std::size_t oversized_request_ = 0;
   std::uint32_t protocol_ = kProtocolVersion;
 };
 

@@ -38,7 +38,7 @@ struct Keys {
 TEST(Transport, CurveLetsInOnlyAllowedKeys) {
   Keys k;
   experiment::NetParams n;
-  NodeThread robot(pb::ROBOT, n, ServerSecurity{k.at("server.key"), k.at("client.pub")});
+  NodeThread robot(pb::ROBOT, n, ServerSecurity{k.at("server.key"), k.at("client.pub"), {}});
   zmq::context_t ctx;
   {
     Client ok(ctx, robot.endpoint(), ClientSecurity{k.at("client.key"), k.at("server.pub")}, 65536);
