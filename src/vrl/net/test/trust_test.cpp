@@ -61,7 +61,7 @@ pb::Envelope hello_for(const experiment::Config& c, pb::Role expect) {
 TEST(RobotNode, RefusesASessionWhoseRepliesWouldNotFitAFrame) {
   EventLog log("robot");
   log.set_echo(false);
-  // 1000 physics steps per period with the pole's markers: about 170 KB per RobotState
+  // 1000 physics steps per period with the pole's markers: about 74 KB per RobotState
   const auto c = config({"run.env=\"real\"", "timing.physics_dt_s=0.00002"});
   RobotNode robot(experiment::NetParams{}, log);
   const auto why = robot.open(hello_for(c, pb::ROBOT).hello());
@@ -96,7 +96,7 @@ TEST(RobotNode, ALongStopReasonDoesNotOutgrowTheReplies) {
   Client client(ctx, robot.endpoint(), ClientSecurity{}, 65536);
   // a Stop that just fits a frame; the robot quotes its reason in every later refusal
   pb::Envelope stop;
-  stop.mutable_stop()->set_reason(std::string(65400, 'r'));
+  stop.mutable_stop()->set_reason(std::string(65480, 'r'));
   const auto* r = client.request(stop, 5.0);
   ASSERT_NE(r, nullptr);
   ASSERT_TRUE(r->has_ack());
