@@ -6,6 +6,7 @@
   tracker VRL kill -9 of the tracker mid-run of the real stage: safe stop, clear message
   kill VRL    kill -9 of a node mid-run: safe stop, clear message, files kept
   stall VRL   SIGSTOP of a node mid-run: safe stop, then the run resumes after SIGCONT
+  stallrt VRL the same in realtime: a 2 s SIGSTOP of the device, and the trials after it run
   curve VRL   a client without an allowed CURVE key gets nothing
   bridge VRL  the Python device bridge of examples/ plays the device of a run
   sigint VRL  Ctrl-C (SIGINT) or SIGTERM ends a node cleanly: its safe state first, exit 0
@@ -175,6 +176,30 @@ def case_stall(vrl, tmp):
     if ",fault" not in trials or len(trials.splitlines()) != 61:
         fail(f"expected 60 trials with a void one:\n{trials[-400:]}")
     print("stalled the virtual node 1.5 s: the robot stopped, the run resumed and finished 60 trials")
+
+
+def case_stallrt(vrl, tmp):
+    out = os.path.join(tmp, "stallrt")
+    # overruns of a loaded machine must not stop the robot: the test is about the stall
+    p = up(vrl, out, "--max-trials", "25", "--set", 'net.clock="realtime"', "--set", "net.max_overruns=1000")
+    wait_trials(out, 3, timeout=120)
+    victim = node_pid(p.pid, "device")
+    os.kill(victim, signal.SIGSTOP)
+    time.sleep(2.0)  # the stall itself
+    os.kill(victim, signal.SIGCONT)
+    _, err = p.communicate(timeout=300)
+    rows = read(os.path.join(out, "trials.csv")).decode().splitlines()[1:]
+    if p.returncode != 0:
+        fail(f"vrl up exited {p.returncode} after a 2 s stall of the device:\n{err}\n" + "\n".join(rows[-12:]))
+    events = read(os.path.join(out, "events.log")).decode()
+    if "every node is back; resuming" not in events:
+        fail(f"events.log lacks the resumption:\n{events[-2000:]}")
+    back = events.split("every node is back; resuming at trial ")[1].split()[0]
+    after = [r for r in rows if int(r.split(",")[0]) >= int(back)]
+    good = [r for r in after if ",fault" not in r]
+    if len(rows) != 25 or not good:
+        fail(f"the trials after the stall (from {back}) were all void:\n" + "\n".join(after))
+    print(f"stalled the device 2 s in realtime: resumed at trial {back}, {len(good)} of {len(after)} trials after it ran")
 
 
 def case_curve(vrl, tmp):
