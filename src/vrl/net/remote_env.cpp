@@ -22,21 +22,27 @@ struct RemoteEnv::Link {
   bool up = false;
   // the node's monotonic clock minus ours, from the exchange of the session with the shortest
   // round trip so far (a reply held up by a stall says little about the offset: its error is up
-  // to half the round trip)
+  // to half the round trip). The kept exchange's error grows as the two clocks drift apart, so
+  // its round trip is aged by twice kDriftBound per second: a later, slightly slower exchange
+  // then replaces it.
+  static constexpr double kDriftBound = 1e-4;  // 100 ppm, well above quartz clocks' drift
   double offset_s = 0.0;
   double best_rtt_s = 1e300;
+  double best_at_s = 0.0;
   pb::Envelope hello, trial, work, heartbeat, stop;
   LinkStats stats;
+  double aged_rtt_s(double now_s) const { return best_rtt_s + 2.0 * kDriftBound * (now_s - best_at_s); }
   void sample_offset(double t0, double t1, double server_s) {
-    if (t1 - t0 < best_rtt_s) {
+    if (t1 - t0 < aged_rtt_s(t1)) {
       best_rtt_s = t1 - t0;
+      best_at_s = t1;
       offset_s = server_s - 0.5 * (t0 + t1);
     }
   }
   // the node's monotonic stamp on our clock; how far it may lie ahead of ours, given the offset's
   // error, before it is a stamp from the future
   double local(double stamp_s) const { return stamp_s - offset_s; }
-  double slack_s(double extra_s) const { return 0.5 * best_rtt_s + extra_s; }
+  double slack_s(double now_s, double extra_s) const { return 0.5 * aged_rtt_s(now_s) + extra_s; }
 };
 
 RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
@@ -291,7 +297,7 @@ bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::Ro
   auto* fwd = vi->mutable_reading();
   const double reading_stamp = device.local(dr.source_stamp_s());
   const double now = monotonic_s();
-  const bool stamp_ok = reading_stamp <= now + device.slack_s(c_.net.max_data_age_s);
+  const bool stamp_ok = reading_stamp <= now + device.slack_s(now, c_.net.max_data_age_s);
   if (!stamp_ok) {
     reject(device, device.stats.rejected_readings, "device reading",
            fmt::format("the device's reading of period {} is stamped {:.3f} s in the future (source_stamp_s)", index,
@@ -377,7 +383,7 @@ bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::Robot
   }
   const double frames_stamp = tracker.local(tf.source_stamp_s());
   const double now = monotonic_s();
-  const bool stamp_ok = frames_stamp <= now + tracker.slack_s(c_.net.max_data_age_s);
+  const bool stamp_ok = frames_stamp <= now + tracker.slack_s(now, c_.net.max_data_age_s);
   if (!stamp_ok) {
     // a message from the future: none of its frames is believed
     reject(tracker, tracker.stats.rejected_frames, "tracker frame",
