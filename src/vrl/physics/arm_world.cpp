@@ -187,6 +187,11 @@ struct ArmWorld::Impl {
   std::int64_t step_count = 0;
   double hand_xdot = 0.0;
   double hand_xddot = 0.0;
+  // hand_xdot_now() of the current state, so that a substep computes it once, not twice
+  double xdot_now = 0.0;
+  // the last dt passed to step() and its number of substeps, checked once per new dt
+  double last_dt = 0.0;
+  int last_n = 0;
 
   explicit Impl(const ArmParams& params);
   void fail_layout(std::string_view what) const {
@@ -279,8 +284,9 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   }
   mj_setConst(m.get(), d.get());
 
+  // a body welded to the world (the base) has a zero Jacobian: its weight adds exactly 0
   for (int b = 1; b < m->nbody; ++b) {
-    if (b != pole_body && m->body_mass[b] > 0.0) gravity_bodies.push_back(b);
+    if (b != pole_body && m->body_mass[b] > 0.0 && m->body_weldid[b] != 0) gravity_bodies.push_back(b);
   }
   jac.assign(static_cast<std::size_t>(3 * nv), 0.0);
 
@@ -399,7 +405,9 @@ void ArmWorld::Impl::reset(double hand_x, double theta) {
   ring_pos = 0;
   hand_xdot = 0.0;
   hand_xddot = 0.0;
-  mj_kinematics(m.get(), d.get());
+  // the first half of the first step; its kinematics also serve the readings
+  mj_step1(m.get(), d.get());
+  xdot_now = hand_xdot_now();
 }
 
 double ArmWorld::Impl::hand_xdot_now() const {
@@ -478,15 +486,19 @@ void ArmWorld::Impl::apply_control() {
   }
 }
 
+// mj_step1 (positions and velocities: kinematics, inertia, bias forces) depends only on the
+// state, never on the applied forces, so it runs at the end of a substep for the new state:
+// its kinematics serve the readings (site positions) and it is the first half of the next
+// substep. A separate mj_kinematics for the readings cost a fifth of a substep.
 void ArmWorld::Impl::substep() {
-  const double xdot_before = hand_xdot_now();
-  mj_step1(m.get(), d.get());
+  const double xdot_before = xdot_now;
   apply_control();
   mj_step2(m.get(), d.get());
   ++step_count;
-  const double xdot_after = hand_xdot_now();
-  hand_xdot = xdot_after;
-  hand_xddot = (xdot_after - xdot_before) / p.timestep_s;
+  mj_step1(m.get(), d.get());
+  xdot_now = hand_xdot_now();
+  hand_xdot = xdot_now;
+  hand_xddot = (xdot_now - xdot_before) / p.timestep_s;
 }
 
 ArmWorld::ArmWorld(const ArmParams& params) : impl_(std::make_unique<Impl>(params)) {}
@@ -512,11 +524,13 @@ void ArmWorld::command_hand(double x_m, double xdot_m_s, double xddot_m_s2) {
 
 void ArmWorld::step(double dt_s) {
   Impl& s = *impl_;
-  VRL_CHECK(core::divides_exactly(s.p.timestep_s, dt_s));
-  const int n = core::steps_per(s.p.timestep_s, dt_s);
-  for (int i = 0; i < n; ++i) s.substep();
-  // refresh site positions for the readings
-  mj_kinematics(s.m.get(), s.d.get());
+  // callers step by one dt over and over: check and divide it once
+  if (dt_s != s.last_dt || s.last_n == 0) {
+    VRL_CHECK(core::divides_exactly(s.p.timestep_s, dt_s));
+    s.last_n = core::steps_per(s.p.timestep_s, dt_s);
+    s.last_dt = dt_s;
+  }
+  for (int i = 0; i < s.last_n; ++i) s.substep();
 }
 
 double ArmWorld::time_s() const {
