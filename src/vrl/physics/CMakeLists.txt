@@ -18,4 +18,4 @@ target_link_libraries(vrl_physics PUBLIC vrl::core PRIVATE mujoco::mujoco fmt::f
 target_compile_definitions(vrl_physics PRIVATE VRL_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 vrl_test(physics_test test/servo_test.cpp test/pole_test.cpp test/params_test.cpp
-         test/alloc_test.cpp LIBS vrl::physics)
+         test/alloc_test.cpp test/geom_test.cpp LIBS vrl::physics)
