@@ -95,9 +95,12 @@ bool geoms_are_inert(const mjModel& m) {
   bool no_contact = (m.opt.disableflags & mjDSBL_CONTACT) != 0;
   if (!no_contact) {
     no_contact = true;
-    for (int g = 0; g < m.ngeom; ++g) no_contact = no_contact && m.geom_contype[g] == 0 && m.geom_conaffinity[g] == 0;
+    for (int g = 0; g < m.ngeom; ++g) {
+      no_contact = no_contact && m.geom_contype[g] == 0 && m.geom_conaffinity[g] == 0;
+    }
   }
-  return no_contact && m.nsensor == 0 && m.ntendon == 0 && m.opt.density == 0.0 && m.opt.viscosity == 0.0;
+  return no_contact && m.nsensor == 0 && m.ntendon == 0 && m.opt.density == 0.0 &&
+         m.opt.viscosity == 0.0;
 }
 
 struct Command {
@@ -201,6 +204,8 @@ struct ArmWorld::Impl {
   double hand_xddot = 0.0;
   // hand_xdot_now() of the current state, so that a substep computes it once, not twice
   double xdot_now = 0.0;
+  // mj_step1 has run on the current state (see substep())
+  bool step1_done = false;
   // the last dt passed to step() and its number of substeps, checked once per new dt
   double last_dt = 0.0;
   int last_n = 0;
@@ -227,6 +232,17 @@ struct ArmWorld::Impl {
   void reset(double hand_x, double theta);
   void apply_control();
   double hand_xdot_now() const;
+  // what makes mj_checkPos or mj_checkVel reset the data (mju_isBad: NaN or beyond mjMAXVAL)
+  bool state_is_bad() const {
+    const auto bad = [](double v) { return !(v >= -mjMAXVAL && v <= mjMAXVAL); };
+    for (int i = 0; i < m->nq; ++i) {
+      if (bad(d->qpos[i])) return true;
+    }
+    for (int i = 0; i < nv; ++i) {
+      if (bad(d->qvel[i])) return true;
+    }
+    return false;
+  }
   void substep();
 };
 
@@ -298,7 +314,9 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
 
   // a body welded to the world (the base) has a zero Jacobian: its weight adds exactly 0
   for (int b = 1; b < m->nbody; ++b) {
-    if (b != pole_body && m->body_mass[b] > 0.0 && m->body_weldid[b] != 0) gravity_bodies.push_back(b);
+    if (b != pole_body && m->body_mass[b] > 0.0 && m->body_weldid[b] != 0) {
+      gravity_bodies.push_back(b);
+    }
   }
   jac.assign(static_cast<std::size_t>(3 * nv), 0.0);
 
@@ -424,6 +442,7 @@ void ArmWorld::Impl::reset(double hand_x, double theta) {
   hand_xddot = 0.0;
   // the first half of the first step; its kinematics also serve the readings
   mj_step1(m.get(), d.get());
+  step1_done = true;
   xdot_now = hand_xdot_now();
 }
 
@@ -507,12 +526,22 @@ void ArmWorld::Impl::apply_control() {
 // state, never on the applied forces, so it runs at the end of a substep for the new state:
 // its kinematics serve the readings (site positions) and it is the first half of the next
 // substep. A separate mj_kinematics for the readings cost a fifth of a substep.
+// A diverged state is the exception: mj_step1 would reset it (mj_checkPos, mj_checkVel) before
+// the readings saw it, so there the readings get plain kinematics of the diverged state and the
+// reset waits for the next substep, as it did when mj_step1 ran first.
 void ArmWorld::Impl::substep() {
+  if (!step1_done) mj_step1(m.get(), d.get());
   const double xdot_before = xdot_now;
   apply_control();
   mj_step2(m.get(), d.get());
   ++step_count;
-  mj_step1(m.get(), d.get());
+  if (state_is_bad()) {
+    mj_kinematics(m.get(), d.get());
+    step1_done = false;
+  } else {
+    mj_step1(m.get(), d.get());
+    step1_done = true;
+  }
   xdot_now = hand_xdot_now();
   hand_xdot = xdot_now;
   hand_xddot = (xdot_now - xdot_before) / p.timestep_s;
