@@ -85,7 +85,8 @@ try {
   const realMoving = await moving(2000);
   t.check(realMoving.includes(`${chain}/seed1/real`), `the pendulum moves in the real stage after ${first} (${realMoving.join(', ')})`);
   const chips = await page.locator(`#chains .chain-row[data-chain="${chain}/seed1"] .chip`).allInnerTexts();
-  t.check(chips.length === 2 && chips[0].includes('20 trials') && /real: trial \d+/.test(chips[1]),
+  // the real stage may already have run its 20 trials by now: running or finished, it is shown
+  t.check(chips.length === 2 && chips[0].includes('20 trials') && /real: (trial \d+|20 trials)/.test(chips[1]),
     `the overview shows the chain's stages (${chips.join(' | ')})`);
 
 
