@@ -88,6 +88,21 @@ std::array<double, 2> solve(const Planar::Jac& j, double bx, double bz) {
   return {(bx * j.zz2 - j.xx2 * bz) / det, (j.xx1 * bz - j.zz1 * bx) / det};
 }
 
+// True when no geom can touch anything or be read by the simulation: contacts are off (by the
+// flag or by every geom's contype and conaffinity), and there is no sensor, tendon or fluid
+// that would look at geom poses. Then the geoms only draw the model.
+bool geoms_are_inert(const mjModel& m) {
+  bool no_contact = (m.opt.disableflags & mjDSBL_CONTACT) != 0;
+  if (!no_contact) {
+    no_contact = true;
+    for (int g = 0; g < m.ngeom; ++g) {
+      no_contact = no_contact && m.geom_contype[g] == 0 && m.geom_conaffinity[g] == 0;
+    }
+  }
+  return no_contact && m.nsensor == 0 && m.ntendon == 0 && m.opt.density == 0.0 &&
+         m.opt.viscosity == 0.0;
+}
+
 struct Command {
   double x = 0.0;
   double xd = 0.0;
@@ -187,6 +202,13 @@ struct ArmWorld::Impl {
   std::int64_t step_count = 0;
   double hand_xdot = 0.0;
   double hand_xddot = 0.0;
+  // hand_xdot_now() of the current state, so that a substep computes it once, not twice
+  double xdot_now = 0.0;
+  // mj_step1 has run on the current state (see substep())
+  bool step1_done = false;
+  // the last dt passed to step() and its number of substeps, checked once per new dt
+  double last_dt = 0.0;
+  int last_n = 0;
 
   explicit Impl(const ArmParams& params);
   void fail_layout(std::string_view what) const {
@@ -210,6 +232,17 @@ struct ArmWorld::Impl {
   void reset(double hand_x, double theta);
   void apply_control();
   double hand_xdot_now() const;
+  // what makes mj_checkPos or mj_checkVel reset the data (mju_isBad: NaN or beyond mjMAXVAL)
+  bool state_is_bad() const {
+    const auto bad = [](double v) { return !(v >= -mjMAXVAL && v <= mjMAXVAL); };
+    for (int i = 0; i < m->nq; ++i) {
+      if (bad(d->qpos[i])) return true;
+    }
+    for (int i = 0; i < nv; ++i) {
+      if (bad(d->qvel[i])) return true;
+    }
+    return false;
+  }
   void substep();
 };
 
@@ -279,12 +312,20 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   }
   mj_setConst(m.get(), d.get());
 
+  // a body welded to the world (the base) has a zero Jacobian: its weight adds exactly 0
   for (int b = 1; b < m->nbody; ++b) {
-    if (b != pole_body && m->body_mass[b] > 0.0) gravity_bodies.push_back(b);
+    if (b != pole_body && m->body_mass[b] > 0.0 && m->body_weldid[b] != 0) {
+      gravity_bodies.push_back(b);
+    }
   }
   jac.assign(static_cast<std::size_t>(3 * nv), 0.0);
 
   read_geometry();
+  // mj_kinematics places every geom at every step (about 7 % of a bare mj_step here) although
+  // inert geoms are never read; hiding them from the loaded model, after mj_setConst has taken
+  // their inertia, skips that work and changes no result (trials.csv, model.vrlm, trace.csv
+  // byte-identical). d's geom arrays keep their size and go unused.
+  if (geoms_are_inert(*m)) m->ngeom = 0;
   const double dz = p.hand_height_m - arm.base_z;
   if (arm.l1 * arm.l1 + arm.l2 * arm.l2 + 2.0 * arm.l1 * arm.l2 * std::cos(kElbowMinRad) <=
       dz * dz) {
@@ -399,7 +440,10 @@ void ArmWorld::Impl::reset(double hand_x, double theta) {
   ring_pos = 0;
   hand_xdot = 0.0;
   hand_xddot = 0.0;
-  mj_kinematics(m.get(), d.get());
+  // the first half of the first step; its kinematics also serve the readings
+  mj_step1(m.get(), d.get());
+  step1_done = true;
+  xdot_now = hand_xdot_now();
 }
 
 double ArmWorld::Impl::hand_xdot_now() const {
@@ -478,15 +522,29 @@ void ArmWorld::Impl::apply_control() {
   }
 }
 
+// mj_step1 (positions and velocities: kinematics, inertia, bias forces) depends only on the
+// state, never on the applied forces, so it runs at the end of a substep for the new state:
+// its kinematics serve the readings (site positions) and it is the first half of the next
+// substep. A separate mj_kinematics for the readings cost a fifth of a substep.
+// A diverged state is the exception: mj_step1 would reset it (mj_checkPos, mj_checkVel) before
+// the readings saw it, so there the readings get plain kinematics of the diverged state and the
+// reset waits for the next substep, as it did when mj_step1 ran first.
 void ArmWorld::Impl::substep() {
-  const double xdot_before = hand_xdot_now();
-  mj_step1(m.get(), d.get());
+  if (!step1_done) mj_step1(m.get(), d.get());
+  const double xdot_before = xdot_now;
   apply_control();
   mj_step2(m.get(), d.get());
   ++step_count;
-  const double xdot_after = hand_xdot_now();
-  hand_xdot = xdot_after;
-  hand_xddot = (xdot_after - xdot_before) / p.timestep_s;
+  if (state_is_bad()) {
+    mj_kinematics(m.get(), d.get());
+    step1_done = false;
+  } else {
+    mj_step1(m.get(), d.get());
+    step1_done = true;
+  }
+  xdot_now = hand_xdot_now();
+  hand_xdot = xdot_now;
+  hand_xddot = (xdot_now - xdot_before) / p.timestep_s;
 }
 
 ArmWorld::ArmWorld(const ArmParams& params) : impl_(std::make_unique<Impl>(params)) {}
@@ -512,11 +570,13 @@ void ArmWorld::command_hand(double x_m, double xdot_m_s, double xddot_m_s2) {
 
 void ArmWorld::step(double dt_s) {
   Impl& s = *impl_;
-  VRL_CHECK(core::divides_exactly(s.p.timestep_s, dt_s));
-  const int n = core::steps_per(s.p.timestep_s, dt_s);
-  for (int i = 0; i < n; ++i) s.substep();
-  // refresh site positions for the readings
-  mj_kinematics(s.m.get(), s.d.get());
+  // callers step by one dt over and over: check and divide it once
+  if (dt_s != s.last_dt || s.last_n == 0) {
+    VRL_CHECK(core::divides_exactly(s.p.timestep_s, dt_s));
+    s.last_n = core::steps_per(s.p.timestep_s, dt_s);
+    s.last_dt = dt_s;
+  }
+  for (int i = 0; i < s.last_n; ++i) s.substep();
 }
 
 double ArmWorld::time_s() const {
