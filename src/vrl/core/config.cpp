@@ -160,6 +160,58 @@ void TomlWriter::operator()(std::string_view path, const std::string& value, std
   put(path, value);
 }
 
+namespace {
+
+std::string float_text(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = fmt::format("{}", v);  // shortest round trip
+  // TOML reads "1" as an integer: keep a float a float
+  if (s.find_first_of(".en") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string key_text(std::string_view k) {
+  const bool bare = !k.empty() && k.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") ==
+                                      std::string_view::npos;
+  if (bare) return std::string(k);
+  std::ostringstream os;
+  os << toml::value<std::string>(std::string(k));
+  return os.str();
+}
+
+void emit(const toml::table& t, const std::string& path, std::string& out) {
+  // the table's own values first, then its sub-tables, as toml++ lays them out
+  for (const auto& [key, node] : t) {
+    if (node.is_table()) continue;
+    out += key_text(key.str()) + " = ";
+    if (const auto* f = node.as_floating_point()) {
+      out += float_text(f->get());
+    } else {
+      std::ostringstream os;
+      node.visit([&](const auto& n) { os << n; });
+      out += os.str();
+    }
+    out += "\n";
+  }
+  for (const auto& [key, node] : t) {
+    const auto* sub = node.as_table();
+    if (sub == nullptr) continue;
+    const std::string p = path.empty() ? key_text(key.str()) : path + "." + key_text(key.str());
+    if (!out.empty()) out += "\n";
+    out += "[" + p + "]\n";
+    emit(*sub, p, out);
+  }
+}
+
+}  // namespace
+
+std::string TomlWriter::text() const {
+  std::string out;
+  emit(root_, "", out);
+  return out;
+}
+
 toml::table parse_toml_file(const std::string& path) {
   try {
     return toml::parse_file(path);

@@ -50,6 +50,10 @@ class TomlWriter {
 
   const toml::table& table() const { return root_; }
 
+  /// The table as TOML text. Floats are written in their shortest form that reads back to the
+  /// same double (0.3, not 0.29999999999999999 as toml++ writes them).
+  std::string text() const;
+
  private:
   template <class T>
   void put(std::string_view path, T value);

@@ -47,7 +47,7 @@ std::string to_toml(const Config& c) {
   Config copy = c;  // the hardware visitors take non-const structs
   visit(writer, copy);
   std::ostringstream out;
-  out << "# vrl run configuration: every setting, as resolved\n" << writer.table() << "\n";
+  out << "# vrl run configuration: every setting, as resolved\n" << writer.text();
   return out.str();
 }
 

@@ -96,5 +96,32 @@ TEST(Config, MalformedFileNamesLine) {
   }
 }
 
+// a config.toml says 0.3, not 0.29999999999999999, and still reads back bit for bit
+TEST(Config, WriterUsesTheShortestRoundTripFloats) {
+  TomlWriter w;
+  const double values[] = {0.3, 0.1 + 0.2, 1.0, 1e-4, 6.02214076e23, -2.5e-300, 0.98, 1.0 / 3.0};
+  const char* keys[] = {"g.a", "g.b", "g.c", "g.d", "g.e", "g.f", "g.h", "g.i"};
+  for (int i = 0; i < 8; ++i) w(keys[i], values[i]);
+  w("g.n", 7);
+  w("g.s", std::string("it's"));
+  w("top.flag", true);
+  const std::string text = w.text();
+  EXPECT_THAT(text, HasSubstr("a = 0.3\n"));
+  EXPECT_THAT(text, HasSubstr("b = 0.30000000000000004\n"));
+  EXPECT_THAT(text, HasSubstr("c = 1.0\n"));  // a float stays a float
+  EXPECT_THAT(text, HasSubstr("d = 0.0001\n"));
+  EXPECT_THAT(text, HasSubstr("h = 0.98\n"));
+  EXPECT_THAT(text, HasSubstr("n = 7\n"));
+  EXPECT_THAT(text, HasSubstr("[top]\nflag = true\n"));
+  const auto back = toml::parse(text);
+  for (int i = 0; i < 8; ++i) {
+    const auto* f = back.at_path(keys[i]).as_floating_point();
+    ASSERT_NE(f, nullptr) << keys[i];
+    EXPECT_EQ(f->get(), values[i]) << keys[i];
+  }
+  EXPECT_EQ(back.at_path("g.n").value<std::int64_t>(), 7);
+  EXPECT_EQ(back.at_path("g.s").value<std::string>(), "it's");
+}
+
 }  // namespace
 }  // namespace vrl::core
