@@ -16,6 +16,7 @@ void validate(const HandEstimatorParams& p) {
   using core::require;
   require(std::isfinite(p.timeout_s) && p.timeout_s > 0, "hand_estimator.timeout_s", "> 0",
           p.timeout_s);
+  require(p.timeout_s <= 60.0, "hand_estimator.timeout_s", "in (0, 60]", p.timeout_s);
   require(p.velocity_smoothing >= 0 && p.velocity_smoothing < 1,
           "hand_estimator.velocity_smoothing", "in [0, 1)", p.velocity_smoothing);
   require(p.accel_smoothing >= 0 && p.accel_smoothing < 1, "hand_estimator.accel_smoothing",
@@ -107,6 +108,10 @@ void validate(const PendulumEstimatorParams& p) {
           p.max_missing_frames);
   require(std::isfinite(p.max_extrapolation_s) && p.max_extrapolation_s > 0,
           "pendulum_estimator.max_extrapolation_s", "> 0", p.max_extrapolation_s);
+  require(p.max_missing_frames <= 1000000, "pendulum_estimator.max_missing_frames", "in [0, 1e6]",
+          p.max_missing_frames);
+  require(p.max_extrapolation_s <= 60.0, "pendulum_estimator.max_extrapolation_s", "in (0, 60]",
+          p.max_extrapolation_s);
 }
 
 PendulumEstimator::PendulumEstimator(const PendulumEstimatorParams& params)
@@ -201,7 +206,9 @@ PendulumEstimate PendulumEstimator::estimate(double now_s) const {
 
 void validate(const HandFitParams& p) {
   core::require(p.window_s > 0.0, "hand_fit.window_s", "> 0", p.window_s);
+  core::require(p.window_s <= 10.0, "hand_fit.window_s", "in (0, 10]", p.window_s);
   core::require(p.timeout_s > 0.0, "hand_fit.timeout_s", "> 0", p.timeout_s);
+  core::require(p.timeout_s <= 60.0, "hand_fit.timeout_s", "in (0, 60]", p.timeout_s);
 }
 
 HandFitEstimator::HandFitEstimator(const HandFitParams& params, double max_rate_hz)

@@ -41,6 +41,11 @@ void validate(const HapticParams& p) {
           p.latency_s);
   require(std::isfinite(p.max_force_N) && p.max_force_N >= 0, "device.max_force_N", ">= 0",
           p.max_force_N);
+  require(p.rate_hz <= 1e5, "device.rate_hz", "in (0, 1e5]", p.rate_hz);
+  require(p.noise_std_m <= 1.0, "device.noise_std_m", "in [0, 1]", p.noise_std_m);
+  require(p.resolution_m <= 1.0, "device.resolution_m", "in [0, 1]", p.resolution_m);
+  require(p.latency_s <= 10.0, "device.latency_s", "in [0, 10]", p.latency_s);
+  require(p.max_force_N <= 1e4, "device.max_force_N", "in [0, 1e4]", p.max_force_N);
   // the buffer is sized from rate * latency; keep it to a sane size
   require(p.rate_hz * (p.latency_s + 0.1) <= 1e6, "device.rate_hz * (device.latency_s + 0.1)",
           "<= 1e6 buffered readings", p.rate_hz * (p.latency_s + 0.1));

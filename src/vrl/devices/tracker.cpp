@@ -28,6 +28,10 @@ void validate(const TrackerParams& p) {
           p.noise_std_m);
   require(std::isfinite(p.latency_s) && p.latency_s >= 0, "tracker.latency_s", ">= 0",
           p.latency_s);
+  // a 1 m noise or a 10 s latency is already no tracker; beyond, the estimators' sums overflow
+  require(p.rate_hz <= 1e5, "tracker.rate_hz", "in (0, 1e5]", p.rate_hz);
+  require(p.noise_std_m <= 1.0, "tracker.noise_std_m", "in [0, 1]", p.noise_std_m);
+  require(p.latency_s <= 10.0, "tracker.latency_s", "in [0, 10]", p.latency_s);
   require(p.dropout_prob >= 0 && p.dropout_prob < 1, "tracker.dropout_prob", "in [0, 1)",
           p.dropout_prob);
   require(p.rate_hz * (p.latency_s + 0.5) <= 1e6, "tracker.rate_hz * (tracker.latency_s + 0.5)",

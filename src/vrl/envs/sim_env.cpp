@@ -12,6 +12,9 @@ void validate(const TimingParams& t) {
   core::require(t.physics_dt_s > 0.0, "timing.physics_dt_s", "> 0", t.physics_dt_s);
   core::require(t.control_dt_s > 0.0, "timing.control_dt_s", "> 0", t.control_dt_s);
   core::require(t.decision_dt_s > 0.0, "timing.decision_dt_s", "> 0", t.decision_dt_s);
+  core::require(t.physics_dt_s <= 0.1, "timing.physics_dt_s", "in (0, 0.1]", t.physics_dt_s);
+  core::require(t.control_dt_s <= 1.0, "timing.control_dt_s", "in (0, 1]", t.control_dt_s);
+  core::require(t.decision_dt_s <= 10.0, "timing.decision_dt_s", "in (0, 10]", t.decision_dt_s);
   if (!core::divides_exactly(t.physics_dt_s, t.control_dt_s)) {
     throw core::InputError("config: timing.control_dt_s (" + std::to_string(t.control_dt_s) +
                            " s) must be a whole number of timing.physics_dt_s (" +
@@ -38,6 +41,8 @@ void validate(const TaskParams& p, const TimingParams& t) {
   validate(t);
   parse_accel_sampling(p.accel_sampling);
   core::require(p.theta0_std_deg >= 0.0, "task.theta0_std_deg", ">= 0", p.theta0_std_deg);
+  // wider than the failure region only makes trials fail at once; beyond it sin() loses meaning
+  core::require(p.theta0_std_deg <= 90.0, "task.theta0_std_deg", "in [0, 90]", p.theta0_std_deg);
   if (std::abs(p.pendulum.dt_s - t.control_dt_s) > 1e-12) {
     throw core::InputError("config: pendulum.dt_s (" + std::to_string(p.pendulum.dt_s) +
                            " s) must equal timing.control_dt_s (" +

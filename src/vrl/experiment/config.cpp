@@ -1,5 +1,6 @@
 #include "vrl/experiment/config.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "vrl/core/check.h"
@@ -13,13 +14,21 @@ void validate(const Config& c) {
                            c.run.env + "\")");
   }
   core::require(c.run.max_trials >= 1, "run.max_trials", ">= 1", c.run.max_trials);
+  core::require(c.run.max_trials <= 10000000, "run.max_trials", "in [1, 1e7]", c.run.max_trials);
   core::require(c.run.success_steps >= 1, "run.success_steps", ">= 1", c.run.success_steps);
+  // 1e8 steps of 20 ms are 23 days; the step counters stay far from overflow
+  core::require(c.run.success_steps <= 100000000, "run.success_steps", "in [1, 1e8]", c.run.success_steps);
   core::require(c.run.successes_to_stop >= 1, "run.successes_to_stop", ">= 1",
+                c.run.successes_to_stop);
+  core::require(c.run.successes_to_stop <= 100000, "run.successes_to_stop", "in [1, 1e5]",
                 c.run.successes_to_stop);
   core::require(c.run.trace_seconds >= 0.0 && c.run.trace_seconds <= 3600.0, "run.trace_seconds",
                 "in [0, 3600]", c.run.trace_seconds);
   core::require(c.run.checkpoint_every >= 0, "run.checkpoint_every", ">= 0", c.run.checkpoint_every);
   core::require(c.run.seed >= 0, "run.seed", ">= 0", static_cast<double>(c.run.seed));
+  // rewards are of order 1 (eq. 3); far larger ones only overflow the weights
+  core::require(std::abs(c.reward.alive) <= 100.0, "reward.alive", "in [-100, 100]", c.reward.alive);
+  core::require(std::abs(c.reward.failure) <= 100.0, "reward.failure", "in [-100, 100]", c.reward.failure);
   learning::validate(c.learner);
   envs::validate(c.task, c.timing);
   envs::validate(c.hardware, c.timing);

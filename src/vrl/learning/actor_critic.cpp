@@ -49,20 +49,32 @@ double dot(const AlignedVector& w, const double* b, int k) { return CMap(w.data(
 }  // namespace
 
 void validate(const LearnerParams& p) {
+  // Upper bounds keep the basis arithmetic finite: mu * (centre - state) is squared, so a
+  // width of 1e-6 state units (mu 1e6) is the finest that cannot overflow for any state.
+  constexpr const char* kMuKeys[kStateDim] = {"learner.mu_theta", "learner.mu_theta_dot", "learner.mu_x",
+                                              "learner.mu_x_dot"};
   for (int j = 0; j < kStateDim; ++j) {
-    core::require(p.mu[j] > 0.0, fmt::format("learner.mu[{}]", j), "> 0", p.mu[j]);
+    core::require(p.mu[j] > 0.0 && p.mu[j] <= 1e6, kMuKeys[j], "in (0, 1e6]", p.mu[j]);
   }
   core::require(p.a_min > 0.0 && p.a_min <= 1.0, "learner.a_min", "in (0, 1]", p.a_min);
   core::require(p.e_max >= 0.0, "learner.e_max", ">= 0", p.e_max);
+  core::require(p.e_max <= 100.0, "learner.e_max", "in [0, 100]", p.e_max);
   core::require(p.max_units >= 1 && p.max_units <= 1000000, "learner.max_units", "in [1, 1e6]",
                 p.max_units);
   core::require(p.alpha >= 0.0, "learner.alpha", ">= 0", p.alpha);
+  core::require(p.alpha <= 100.0, "learner.alpha", "in [0, 100]", p.alpha);
   core::require(p.beta >= 0.0, "learner.beta", ">= 0", p.beta);
+  core::require(p.beta <= 100.0, "learner.beta", "in [0, 100]", p.beta);
   core::require(p.lambda >= 0.0 && p.lambda <= 1.0, "learner.lambda", "in [0, 1]", p.lambda);
   core::require(p.gamma >= 0.0 && p.gamma <= 1.0, "learner.gamma", "in [0, 1]", p.gamma);
   core::require(p.trace_threshold > 0.0, "learner.trace_threshold", "> 0", p.trace_threshold);
+  // an activation is at most 1, so a threshold above 1 only means "never replace"
+  core::require(p.trace_threshold <= 10.0, "learner.trace_threshold", "in (0, 10]", p.trace_threshold);
   core::require(p.u_max_m > 0.0, "learner.u_max_m", "> 0", p.u_max_m);
+  core::require(p.u_max_m <= 1.0, "learner.u_max_m", "in (0, 1]", p.u_max_m);
+  core::require(std::abs(p.u_bias_m) <= 1.0, "learner.u_bias_m", "in [-1, 1]", p.u_bias_m);
   core::require(p.sigma_max >= 0.0, "learner.sigma_max", ">= 0", p.sigma_max);
+  core::require(p.sigma_max <= 100.0, "learner.sigma_max", "in [0, 100]", p.sigma_max);
   parse_timing(p.trace_timing);
   parse_actor_trace(p.actor_trace);
   parse_failure_value(p.failure_value);

@@ -26,10 +26,16 @@ void validate(const experiment::NetParams& n) {
                 "in [0, 3600]", n.resume_timeout_s);
   core::require(n.watchdog_s > 0.0 && n.watchdog_s <= 60.0, "net.watchdog_s", "in (0, 60]", n.watchdog_s);
   core::require(n.max_data_age_s > 0.0, "net.max_data_age_s", "> 0", n.max_data_age_s);
+  core::require(n.max_data_age_s <= 60.0, "net.max_data_age_s", "in (0, 60]", n.max_data_age_s);
+  core::require(std::abs(n.x_min_m) <= 10.0, "net.x_min_m", "in [-10, 10]", n.x_min_m);
+  core::require(std::abs(n.x_max_m) <= 10.0, "net.x_max_m", "in [-10, 10]", n.x_max_m);
   core::require(n.x_min_m < n.x_max_m, "net.x_min_m", "< net.x_max_m", n.x_min_m);
   core::require(n.v_max_m_s > 0.0, "net.v_max_m_s", "> 0", n.v_max_m_s);
+  core::require(n.v_max_m_s <= 100.0, "net.v_max_m_s", "in (0, 100]", n.v_max_m_s);
   core::require(n.a_max_m_s2 > 0.0, "net.a_max_m_s2", "> 0", n.a_max_m_s2);
+  core::require(n.a_max_m_s2 <= 1e4, "net.a_max_m_s2", "in (0, 1e4]", n.a_max_m_s2);
   core::require(n.max_overruns >= 1, "net.max_overruns", ">= 1", n.max_overruns);
+  core::require(n.max_overruns <= 1000000, "net.max_overruns", "in [1, 1e6]", n.max_overruns);
   core::require(n.max_message_bytes >= 1024 && n.max_message_bytes <= (1 << 24), "net.max_message_bytes",
                 "in [1024, 16777216]", n.max_message_bytes);
 }

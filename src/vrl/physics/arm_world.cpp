@@ -103,6 +103,8 @@ void validate(const ArmParams& p) {
   require(p.timestep_s <= 0.01, "timestep_s", "<= 0.01", p.timestep_s);
   require(finite(p.home_x_m), "home_x_m", "finite", p.home_x_m);
   require(finite(p.hand_height_m), "hand_height_m", "finite", p.hand_height_m);
+  // the arm's links are about a metre long; beyond this the hand cannot be placed at all
+  require(std::abs(p.hand_height_m) <= 10.0, "arm.hand_height_m", "in [-10, 10]", p.hand_height_m);
 
   const ServoParams& s = p.servo;
   require(s.bandwidth_hz > 0.0 && finite(s.bandwidth_hz), "servo.bandwidth_hz", "> 0",
@@ -115,6 +117,7 @@ void validate(const ArmParams& p) {
   }
   require(s.damping_ratio > 0.0 && finite(s.damping_ratio), "servo.damping_ratio", "> 0",
           s.damping_ratio);
+  require(s.damping_ratio <= 10.0, "servo.damping_ratio", "in (0, 10]", s.damping_ratio);
   require(s.command_delay_s >= 0.0 && s.command_delay_s <= 1.0, "servo.command_delay_s",
           "in [0, 1]", s.command_delay_s);
   if (s.command_delay_s > 0.0 && !core::divides_exactly(p.timestep_s, s.command_delay_s)) {
@@ -138,6 +141,12 @@ void validate(const ArmParams& p) {
           ">= 0", q.hinge_damping_Nms);
   require(q.hinge_friction_Nm >= 0.0 && finite(q.hinge_friction_Nm), "pole.hinge_friction_Nm",
           ">= 0", q.hinge_friction_Nm);
+  // a pole the arm could carry: beyond these the servo model is meaningless
+  require(q.length_m <= 10.0, "pole.length_m", "in (0, 10]", q.length_m);
+  require(q.mass_kg <= 100.0, "pole.mass_kg", "in (0, 100]", q.mass_kg);
+  require(q.rod_inertia_kgm2 <= 100.0, "pole.rod_inertia_kgm2", "in [0, 100]", q.rod_inertia_kgm2);
+  require(q.hinge_damping_Nms <= 100.0, "pole.hinge_damping_Nms", "in [0, 100]", q.hinge_damping_Nms);
+  require(q.hinge_friction_Nm <= 100.0, "pole.hinge_friction_Nm", "in [0, 100]", q.hinge_friction_Nm);
 
   if (p.model_path.empty()) throw InputError("physics: model_path is empty");
   std::error_code ec;

@@ -39,7 +39,10 @@ double MinJerkMove::mean_acceleration(double t0_s, double t1_s) const {
 
 void validate(const PlannerParams& p) {
   core::require(p.move_duration_s > 0.0, "planner.move_duration_s", "> 0", p.move_duration_s);
+  core::require(p.move_duration_s <= 10.0, "planner.move_duration_s", "in (0, 10]", p.move_duration_s);
   core::require(p.setpoint_period_s > 0.0, "planner.setpoint_period_s", "> 0",
+                p.setpoint_period_s);
+  core::require(p.setpoint_period_s <= 1.0, "planner.setpoint_period_s", "in (0, 1]",
                 p.setpoint_period_s);
   if (!core::divides_exactly(p.setpoint_period_s, p.move_duration_s)) {
     throw core::InputError("config: planner.move_duration_s (" +

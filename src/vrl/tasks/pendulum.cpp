@@ -18,8 +18,11 @@ AngleIntegrator parse_integrator(const std::string& name) {
 void validate(const PendulumParams& p) {
   core::require(p.alpha1 >= 0.0 && p.alpha1 < 1.0, "pendulum.alpha1", "in [0, 1)", p.alpha1);
   core::require(p.dt_s > 0.0, "pendulum.dt_s", "> 0", p.dt_s);
+  core::require(p.dt_s <= 1.0, "pendulum.dt_s", "in (0, 1]", p.dt_s);
   core::require(p.g_m_s2 > 0.0, "pendulum.g_m_s2", "> 0", p.g_m_s2);
+  core::require(p.g_m_s2 <= 100.0, "pendulum.g_m_s2", "in (0, 100]", p.g_m_s2);
   core::require(p.length_m > 0.0, "pendulum.length_m", "> 0", p.length_m);
+  core::require(p.length_m <= 100.0, "pendulum.length_m", "in (0, 100]", p.length_m);
   parse_integrator(p.integrator);
 }
 
@@ -38,6 +41,7 @@ PendulumState step(const PendulumParams& p, AngleIntegrator integrator, const Pe
 
 void validate(const FailureRegion& r) {
   core::require(r.x_max_m > 0.0, "failure.x_max_m", "> 0", r.x_max_m);
+  core::require(r.x_max_m <= 10.0, "failure.x_max_m", "in (0, 10]", r.x_max_m);
   core::require(r.theta_max_deg > 0.0 && r.theta_max_deg < 90.0, "failure.theta_max_deg",
                 "in (0, 90)", r.theta_max_deg);
 }

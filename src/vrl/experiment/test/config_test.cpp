@@ -75,5 +75,61 @@ TEST(Config, BadInputNamesTheProblem) {
               ThrowsMessage<core::InputError>(HasSubstr("m.toml:1:")));
 }
 
+// collects the name of every numeric setting, so that a setting added later is checked too
+struct NumericKeys {
+  std::vector<std::string> doubles, ints;
+  void operator()(std::string_view k, double&, std::string_view = {}) { doubles.emplace_back(k); }
+  void operator()(std::string_view k, int&, std::string_view = {}) { ints.emplace_back(k); }
+  void operator()(std::string_view, std::int64_t&, std::string_view = {}) {}
+  void operator()(std::string_view, bool&, std::string_view = {}) {}
+  void operator()(std::string_view, std::string&, std::string_view = {}) {}
+};
+
+std::string load_error(const std::string& assignment) {
+  try {
+    load_config("", {assignment});
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+// Every setting has a plausible range: an absurd value is refused at load, naming the key and
+// its range, instead of passing and aborting later on an internal check. (net.* are checked by
+// net::validate, in net's tests.)
+TEST(Config, EverySettingHasAPlausibleRange) {
+  Config c;
+  NumericKeys keys;
+  visit(keys, c);
+  ASSERT_GT(keys.doubles.size(), 50u);
+  for (const auto& k : keys.doubles) {
+    if (k.rfind("net.", 0) == 0) continue;
+    for (const char* v : {"1e300", "-1e300"}) {
+      const auto e = load_error(k + "=" + v);
+      EXPECT_THAT(e, HasSubstr(k)) << k << "=" << v;
+      EXPECT_THAT(e, HasSubstr("must be")) << k << "=" << v;
+    }
+  }
+  for (const auto& k : keys.ints) {
+    if (k.rfind("net.", 0) == 0) continue;
+    for (const char* v : {"2147483647", "-2147483648"}) {
+      if (k == "run.checkpoint_every" && v[0] != '-') continue;  // "never" is a fair request
+      EXPECT_THAT(load_error(k + "=" + v), HasSubstr(k)) << k << "=" << v;
+    }
+  }
+}
+
+// the values of issue 10 that passed validation and then aborted inside a run
+TEST(Config, OutOfRangeValuesNameKeyRangeAndValue) {
+  EXPECT_EQ(load_error("learner.mu_theta=1e200"),
+            "config: learner.mu_theta must be in (0, 1e6] (got 1e+200)");
+  EXPECT_EQ(load_error("device.noise_std_m=1e154"),
+            "config: device.noise_std_m must be in [0, 1] (got 1e+154)");
+  EXPECT_EQ(load_error("tracker.noise_std_m=1e160"),
+            "config: tracker.noise_std_m must be in [0, 1] (got 1e+160)");
+  EXPECT_EQ(load_error("task.theta0_std_deg=1e160"),
+            "config: task.theta0_std_deg must be in [0, 90] (got 1e+160)");
+}
+
 }  // namespace
 }  // namespace vrl::experiment

@@ -61,6 +61,39 @@ TEST_F(GuardTest, RejectsDuplicatedOutOfOrderAndSkippedPeriods) {
   EXPECT_THAT(g.check(sp(4, 0.0, 0.0), false, 0.001 + net.watchdog_s + 0.01), HasSubstr("stale set point"));
 }
 
+// every numeric net.* setting has a plausible range, named with its key when refused
+TEST(NetConfig, EverySettingHasAPlausibleRange) {
+  struct Keys {
+    std::vector<std::string> names;
+    void operator()(std::string_view k, double&, std::string_view = {}) { names.emplace_back(k); }
+    void operator()(std::string_view k, int&, std::string_view = {}) { names.emplace_back(k); }
+    void operator()(std::string_view, std::int64_t&, std::string_view = {}) {}
+    void operator()(std::string_view, bool&, std::string_view = {}) {}
+    void operator()(std::string_view, std::string&, std::string_view = {}) {}
+  } keys;
+  experiment::Config c;
+  experiment::visit(keys, c);
+  int checked = 0;
+  for (const auto& k : keys.names) {
+    if (k.rfind("net.", 0) != 0) continue;
+    for (const char* v : {"1e300", "-1e300", "2147483647", "-2147483648"}) {
+      const bool is_int = std::string_view(v).find('e') == std::string_view::npos;
+      std::string error = "(accepted)";
+      try {
+        const auto loaded = experiment::load_config("", {k + "=" + v});
+        validate(loaded.net);
+      } catch (const core::InputError& e) {
+        error = e.what();
+      }
+      // an integer setting refuses a float by type, not by range: only its own kind matters
+      if (!is_int && error.find("must be an integer") != std::string::npos) continue;
+      EXPECT_THAT(error, HasSubstr(k)) << k << "=" << v;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
+}
+
 TEST(NetConfig, BadValuesAreNamed) {
   experiment::NetParams n;
   n.clock = "fast";
