@@ -84,6 +84,40 @@ void save_model(const Model& model, const nlohmann::json& provenance, const std:
   if (ec) throw core::InputError(fmt::format("cannot move model file into '{}': {}", path, ec.message()));
 }
 
+namespace {
+
+// Bounds a learner could have produced: the metric as learner.mu allows it, centres within
+// 1e6 state units, weights within 1e6. A checksum only proves the bytes are the ones written,
+// not that the writer was sane; a NaN or 1e300 centre would abort the first evaluation.
+constexpr double kMaxMu = 1e6, kMaxCentre = 1e6, kMaxWeight = 1e6;
+
+std::string implausible_values(const Model& m) {
+  const char* dims[kStateDim] = {"theta", "theta_dot", "x", "x_dot"};
+  const auto& mu = m.basis.mu();
+  for (int j = 0; j < kStateDim; ++j) {
+    if (!(mu[j] > 0.0 && mu[j] <= kMaxMu)) return fmt::format("mu[{}] ({}) is {}, outside (0, {}]", j, dims[j], mu[j], kMaxMu);
+  }
+  for (int k = 0; k < m.size(); ++k) {
+    const auto c = m.basis.centre(k);
+    for (int j = 0; j < kStateDim; ++j) {
+      if (!(std::abs(c[j]) <= kMaxCentre)) {
+        return fmt::format("unit {} has centre {} = {}, outside [-{}, {}]", k, dims[j], c[j], kMaxCentre, kMaxCentre);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < m.v.size(); ++k) {
+    if (!std::isfinite(m.v[k])) return fmt::format("critic weight is not finite (unit {}: {})", k, m.v[k]);
+    if (!(std::abs(m.v[k]) <= kMaxWeight)) return fmt::format("unit {} has critic weight {}, outside [-{}, {}]", k, m.v[k], kMaxWeight, kMaxWeight);
+  }
+  for (std::size_t k = 0; k < m.w.size(); ++k) {
+    if (!std::isfinite(m.w[k])) return fmt::format("actor weight is not finite (unit {}: {})", k, m.w[k]);
+    if (!(std::abs(m.w[k]) <= kMaxWeight)) return fmt::format("unit {} has actor weight {}, outside [-{}, {}]", k, m.w[k], kMaxWeight, kMaxWeight);
+  }
+  return {};
+}
+
+}  // namespace
+
 LoadedModel load_model(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw core::InputError(fmt::format("model file '{}': cannot open", path));
@@ -142,8 +176,7 @@ LoadedModel load_model(const std::string& path) {
   out.model.w.resize(static_cast<std::size_t>(K));
   for (auto& x : out.model.v) x = get<double>(in, at);
   for (auto& x : out.model.w) x = get<double>(in, at);
-  for (double x : out.model.v) if (!std::isfinite(x)) throw fail("critic weight is not finite");
-  for (double x : out.model.w) if (!std::isfinite(x)) throw fail("actor weight is not finite");
+  if (const auto why = implausible_values(out.model); !why.empty()) throw fail(why);
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -90,6 +91,45 @@ TEST(ModelFile, BadFilesNameTheProblem) {
   EXPECT_THAT(load_error(path), HasSubstr("not a vrl model file"));
 
   EXPECT_THAT(load_error(temp_path("missing.vrlm")), HasSubstr("cannot open"));
+  fs::remove(path);
+}
+
+// save_model writes whatever it is given with a valid checksum, so these files are well formed
+// and only their values are absurd: the loader refuses them instead of aborting a run later
+TEST(ModelFile, AbsurdValuesWithAValidChecksumAreRefused) {
+  const auto path = temp_path("absurd.vrlm");
+  const auto error_with = [&](auto change) {
+    Model m = random_model(5, 2);
+    change(m);
+    save_model(m, {}, path);
+    return load_error(path);
+  };
+  const auto with_centre = [](double x) {
+    return [x](Model& m) {
+      Model out;
+      out.basis = GaussianBasis(m.basis.mu());
+      for (int k = 0; k < m.size(); ++k) {
+        auto c = m.basis.centre(k);
+        if (k == 3) c[2] = x;
+        out.basis.add(c);
+      }
+      out.v = m.v;
+      out.w = m.w;
+      m = std::move(out);
+    };
+  };
+  EXPECT_THAT(error_with(with_centre(std::nan(""))), HasSubstr("unit 3 has centre x = nan"));
+  EXPECT_THAT(error_with(with_centre(1e300)), HasSubstr("unit 3 has centre x = 1e+300, outside [-1000000, 1000000]"));
+  EXPECT_THAT(error_with([](Model& m) { m.v[1] = 1e300; }), HasSubstr("unit 1 has critic weight 1e+300"));
+  EXPECT_THAT(error_with([](Model& m) { m.w[4] = std::nan(""); }), HasSubstr("actor weight is not finite"));
+  EXPECT_THAT(error_with([](Model& m) {
+                State mu = m.basis.mu();
+                mu[0] = 1e200;
+                m.basis = GaussianBasis(mu);
+                for (int k = 0; k < 5; ++k) m.basis.add({0, 0, 0, 0});
+              }),
+              HasSubstr("mu[0] (theta) is 1e+200"));
+  EXPECT_EQ(error_with([](Model&) {}), "");
   fs::remove(path);
 }
 
