@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <ctime>
 
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
@@ -80,12 +81,25 @@ void EventLog::open(const std::string& path) {
   if (file_ == nullptr) throw core::InputError("cannot open the event log '" + path + "'");
 }
 
+std::string utc_stamp() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  std::tm tm{};
+  gmtime_r(&ts.tv_sec, &tm);
+  char buf[40];
+  const auto n = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  VRL_CHECK(n > 0);
+  return fmt::format("{}.{:03d}Z", std::string_view(buf, n), static_cast<int>(ts.tv_nsec / 1000000));
+}
+
 void EventLog::log(std::string_view cause) {
   ++count_;
-  const double t = monotonic_s();
-  if (echo_) std::fprintf(stderr, "[%.3f] %s: %.*s\n", t, node_.c_str(), static_cast<int>(cause.size()), cause.data());
+  // wall-clock UTC, so a line can be set beside other machines' logs (a monotonic clock
+  // counts from each machine's boot)
+  const std::string t = utc_stamp();
+  if (echo_) std::fprintf(stderr, "[%s] %s: %.*s\n", t.c_str(), node_.c_str(), static_cast<int>(cause.size()), cause.data());
   if (file_ != nullptr) {
-    std::fprintf(file_, "[%.3f] %s: %.*s\n", t, node_.c_str(), static_cast<int>(cause.size()), cause.data());
+    std::fprintf(file_, "[%s] %s: %.*s\n", t.c_str(), node_.c_str(), static_cast<int>(cause.size()), cause.data());
     std::fflush(file_);
   }
 }

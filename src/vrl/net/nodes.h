@@ -38,8 +38,11 @@ int port_offset(pb::Role role);
 /// core::InputError naming the problem, with `source` as the file name in messages.
 experiment::Config config_from_toml(const std::string& text, const std::string& source);
 
-/// Where safety events and link faults go: one line each, "<clock> <node>: <cause>", to
+/// Where safety events and link faults go: one line each, "[<UTC ISO-8601>] <node>: <cause>", to
 /// stderr and, when opened, to a file that is flushed at every line.
+/// The wall-clock time now in UTC, ISO-8601 with milliseconds: "2026-12-16T14:30:05.123Z".
+std::string utc_stamp();
+
 class EventLog {
  public:
   explicit EventLog(std::string node) : node_(std::move(node)) {}

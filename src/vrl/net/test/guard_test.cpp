@@ -1,6 +1,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
 #include "vrl/net/nodes.h"
 
 namespace vrl::net {
@@ -59,6 +66,33 @@ TEST_F(GuardTest, RejectsDuplicatedOutOfOrderAndSkippedPeriods) {
   // realtime: a gap is allowed, but a command that waited in a queue is stale
   EXPECT_EQ(g.check(sp(4, 0.0, 0.0), false, 0.001), "");
   EXPECT_THAT(g.check(sp(4, 0.0, 0.0), false, 0.001 + net.watchdog_s + 0.01), HasSubstr("stale set point"));
+}
+
+// events.log is read beside other machines' logs: its stamps are UTC wall-clock time, not
+// seconds since this machine booted
+TEST(EventLog, StampsLinesInUtcIso8601) {
+  const auto path = std::filesystem::temp_directory_path() / ("vrl_events_" + std::to_string(getpid()) + ".log");
+  std::filesystem::remove(path);
+  const std::time_t before = std::time(nullptr);
+  {
+    EventLog log("robot");
+    log.set_echo(false);
+    log.open(path.string());
+    log.log("watchdog: no set point for 0.5 s");
+  }
+  const std::time_t after = std::time(nullptr);
+  std::ifstream f(path);
+  std::string line;
+  ASSERT_TRUE(std::getline(f, line));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(line, m, std::regex(R"(\[(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d)\.\d{3}Z\] robot: watchdog: no set point for 0\.5 s)")))
+      << line;
+  std::tm tm{};
+  ASSERT_NE(strptime(m[1].str().c_str(), "%Y-%m-%dT%H:%M:%S", &tm), nullptr);
+  const std::time_t stamped = timegm(&tm);
+  EXPECT_GE(stamped, before);
+  EXPECT_LE(stamped, after);
+  std::filesystem::remove(path);
 }
 
 // every numeric net.* setting has a plausible range, named with its key when refused
