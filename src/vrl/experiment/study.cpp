@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "vrl/core/check.h"
+#include "vrl/experiment/figures.h"
 
 namespace vrl::experiment {
 namespace fs = std::filesystem;
@@ -75,70 +76,6 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, con
     // an unreadable or foreign folder is not reused: the stage runs again and replaces it
     return std::nullopt;
   }
-}
-
-bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
-
-std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
-
-// gnuplot scripts for the paper's figures; each renders PNG and SVG
-void write_figures(const fs::path& root, const std::vector<Condition>& conds, int first_seed,
-                   int seeds, std::vector<std::string>& made) {
-  const fs::path fig = root / "figures";
-  fs::create_directories(fig);
-  const auto script = [&](const std::string& name, const std::string& body) {
-    std::string gp;
-    for (const char* term : {"pngcairo size 1000,620 font 'sans,11'", "svg size 1000,620 font 'sans,11'"}) {
-      const std::string ext = std::string(term).rfind("png", 0) == 0 ? "png" : "svg";
-      // noenhanced: condition names hold underscores, which gnuplot would read as subscripts
-      gp += fmt::format("set terminal {} noenhanced\nset output {}\n{}\nunset output\n", term,
-                        quote(fig / (name + "." + ext)), body);
-    }
-    write_file(fig / (name + ".gp"), "set datafile separator ','\n" + gp);
-    made.push_back(name);
-  };
-  const auto curves = [&](const std::string& stage_filter, bool real_stage) {
-    std::string plots;
-    const char* colors[] = {"#c0392b", "#2471a3", "#1e8449"};
-    int ci = 0;
-    for (const auto& c : conds) {
-      const std::string stage = real_stage ? "real" : stage_filter;
-      if (std::find(c.stages.begin(), c.stages.end(), stage) == c.stages.end()) {
-        ++ci;
-        continue;
-      }
-      for (int s = first_seed; s < first_seed + seeds; ++s) {
-        const auto csv = stage_dir(root, c.name, s, stage) / "trials.csv";
-        plots += fmt::format("{}{} every ::1 using 1:3 with lines lw 1.5 lc rgb '{}' title {}",
-                             plots.empty() ? "" : ", ", quote(csv), colors[ci % 3],
-                             s == first_seed ? "'" + c.name + "'" : std::string("''"));
-      }
-      ++ci;
-      if (!real_stage) break;
-    }
-    return plots;
-  };
-  script("fig6_virtual_learning",
-         "set title 'Learning in virtual space (Fig. 6): every seed'\nset xlabel 'trial'\n"
-         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset key top left\nset grid\nplot " +
-             curves("virtual", false));
-  script("fig8_real_learning",
-         "set title 'Learning on the real task (Fig. 8): every seed'\nset xlabel 'trial on the real task'\n"
-         "set ylabel 'hold time [s]'\nset yrange [0:620]\nset logscale x\nset key center right box opaque\nset grid\nplot " +
-             curves("", true));
-  const auto trace = [&](const std::string& name, const std::string& title, const fs::path& csv) {
-    script(name, fmt::format(
-                     "set multiplot layout 2,1 title '{}'\nset grid\nset xrange [0:60]\n"
-                     "set ylabel 'hand position [mm]'\nplot {} every ::1 using 1:($3*1000) with lines lc rgb '#2471a3' title 'measured', "
-                     "{} every ::1 using 1:($2*1000) with lines lc rgb '#aaaaaa' dt 2 title 'commanded'\n"
-                     "set xlabel 'time [s]'\nset ylabel 'pendulum angle [deg]'\n"
-                     "plot {} every ::1 using 1:4 with lines lc rgb '#c0392b' notitle\nunset multiplot",
-                     title, quote(csv), quote(csv), quote(csv)));
-  };
-  trace("fig7_virtual_trace", "First minute of the last trial in virtual space (Fig. 7)",
-        stage_dir(root, "virtual_then_real", first_seed, "virtual") / "trace.csv");
-  trace("fig9_real_trace", "First minute of the last trial on the real task after virtual space (Fig. 9)",
-        stage_dir(root, "virtual_then_real", first_seed, "real") / "trace.csv");
 }
 
 }  // namespace
@@ -313,17 +250,11 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   write_file(root / "table1.md", md);
 
-  std::vector<std::string> figs;
-  write_figures(root, table1_conditions(), opt.first_seed, opt.seeds, figs);
-  const bool plotted = have_gnuplot();
+  const auto figs = write_study_figures(root, table1_conditions(), opt.first_seed, opt.seeds);
+  const auto rendered = render_figures(root, figs);
   std::string plot_note;
-  if (plotted) {
-    for (const auto& f : figs) {
-      const auto cmd = fmt::format("gnuplot {} 2>{}", quote(root / "figures" / (f + ".gp")),
-                                   quote(root / "figures" / (f + ".log")));
-      if (std::system(cmd.c_str()) != 0) plot_note += fmt::format("gnuplot failed on {} (see figures/{}.log). ", f, f);
-    }
-  } else {
+  for (const auto& f : rendered.failed) plot_note += fmt::format("gnuplot failed on {} (see figures/{}.log). ", f, f);
+  if (!rendered.gnuplot) {
     plot_note = "gnuplot is not installed: the figures' scripts are in figures/*.gp, the data in runs/. ";
   }
 
@@ -351,6 +282,13 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
   page += "## Settings\n\n```toml\n" + to_toml(base) + "```\n";
   write_file(root / "index.md", page);
+  if (!rendered.failed.empty()) {
+    // everything else is written; the command still fails, so a missing figure is not missed
+    std::string names;
+    for (const auto& f : rendered.failed) names += (names.empty() ? "" : ", ") + f;
+    throw core::InputError(fmt::format("study: gnuplot failed on {} (see {}/NAME.log); the table and runs are in {}",
+                                       names, (root / "figures").string(), root.string()));
+  }
   return table;
 }
 

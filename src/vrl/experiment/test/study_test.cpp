@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -133,6 +134,66 @@ TEST(Study, RejectsZeroSeeds) {
   const Config c;
   EXPECT_THAT([&] { run_table1(c, o); },
               ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr("--seeds must be >= 1")));
+}
+
+Config tiny_study() {
+  Config c;
+  c.run.max_trials = 3;
+  c.run.trace_seconds = 1.0;
+  return c;
+}
+
+// gnuplot runs without a shell and paths are quoted for gnuplot: a folder with an apostrophe
+// used to fail every figure while the study exited 0
+TEST(Study, FiguresRenderUnderAPathWithAnApostrophe) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot is not installed";
+  const auto dir = fs::temp_directory_path() / ("vrl_study_it's_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 2;
+  o.jobs = 2;
+  ASSERT_NO_THROW(run_table1(tiny_study(), o));
+  for (const char* f : {"fig6_virtual_learning", "fig7_virtual_trace", "fig8_real_learning", "fig9_real_trace"}) {
+    for (const char* ext : {".png", ".svg"}) {
+      const auto p = dir / "figures" / (std::string(f) + ext);
+      EXPECT_TRUE(fs::exists(p) && fs::file_size(p) > 1000) << p;
+    }
+  }
+  // the learning curves: a linear trial axis as the paper's, hold times autoscaled, and every
+  // seed its own colour
+  const auto fig6 = slurp(dir / "figures/fig6_virtual_learning.gp");
+  const auto fig8 = slurp(dir / "figures/fig8_real_learning.gp");
+  for (const auto& gp : {fig6, fig8}) {
+    EXPECT_THAT(gp, ::testing::Not(::testing::HasSubstr("logscale")));
+    EXPECT_THAT(gp, ::testing::HasSubstr("set yrange [0:*]"));
+  }
+  EXPECT_THAT(fig6, ::testing::HasSubstr("lc rgb '#0072b2' title 'seed 1'"));
+  EXPECT_THAT(fig6, ::testing::HasSubstr("lc rgb '#d55e00' title 'seed 2'"));
+  EXPECT_THAT(slurp(dir / "index.md"), ::testing::Not(::testing::HasSubstr("gnuplot failed")));
+  fs::remove_all(dir);
+}
+
+// a figure that cannot be made fails the command (after every other file is written)
+TEST(Study, AFailedFigureFailsTheStudy) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_badplot_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  const auto bin = dir / "bin";
+  fs::create_directories(bin);
+  std::ofstream(bin / "gnuplot") << "#!/bin/sh\necho 'no terminal here' >&2\nexit 3\n";
+  fs::permissions(bin / "gnuplot", fs::perms::owner_all);
+  const std::string old_path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
+  setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
+  StudyOptions o;
+  o.out_dir = (dir / "out").string();
+  o.seeds = 1;
+  o.jobs = 2;
+  EXPECT_THAT([&] { run_table1(tiny_study(), o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr("gnuplot failed on fig6_virtual_learning")));
+  setenv("PATH", old_path.c_str(), 1);
+  EXPECT_TRUE(fs::exists(dir / "out/index.md"));
+  EXPECT_THAT(slurp(dir / "out/figures/fig6_virtual_learning.log"), ::testing::HasSubstr("no terminal here"));
+  fs::remove_all(dir);
 }
 
 }  // namespace
