@@ -1,4 +1,4 @@
-add_executable(vrl main.cpp progress.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
+add_executable(vrl main.cpp progress.cpp stop.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
   cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp)
 target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -23,5 +23,10 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.up_view_realtime COMMAND ${expect} "--view-speed 2 cannot apply with net.clock = \"realtime\"" $<TARGET_FILE:vrl> up --view --view-speed 2 --set net.clock=\"realtime\" --out ${out}/j)
   add_test(NAME cli.node_view_watchdog COMMAND ${expect} "--view-speed 0.01 would leave 2 s between set points, too close to the robot's watchdog \\(net.watchdog_s = 0.5 s\\): use 0 \\(unpaced\\) or at least 0.08" $<TARGET_FILE:vrl> node learner --env virtual --view --view-speed 0.01 --out ${out}/k)
   set_tests_properties(cli.up_view_needs_out cli.up_view_realtime cli.node_view_watchdog PROPERTIES TIMEOUT 30)
+  # the command on a terminal: line widths, Ctrl-C, warnings (test/terminal_test.py); Debian's python3
+  foreach(_case progress study sigint sigterm init)
+    add_test(NAME cli.terminal.${_case} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/terminal_test.py ${_case} $<TARGET_FILE:vrl>)
+    set_tests_properties(cli.terminal.${_case} PROPERTIES TIMEOUT 240)
+  endforeach()
   add_test(NAME cli.bad_set COMMAND ${expect} "--set 'oops': expected key=value" $<TARGET_FILE:vrl> learn --set oops --out ${out}/g)
 endif()

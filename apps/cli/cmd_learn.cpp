@@ -37,13 +37,18 @@ int run_learn(const LearnArgs& a) {
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto config = experiment::load_config(a.config, overrides);
   auto env = experiment::make_env(config);
+  if (!a.init.empty()) {
+    if (const auto w = init_model_warning(a.init); !w.empty()) std::fprintf(stderr, "vrl: warning: %s\n", w.c_str());
+  }
+  // quiet, it still says what a pending stop waits for
   ProgressLine progress(fmt::format("[{} seed {}] ", config.run.env, config.run.seed),
-                        config.run.max_trials);
+                        config.run.max_trials, a.quiet);
   experiment::RunOptions opt;
   opt.out_dir = a.out;
   opt.init_model = a.init;
-  opt.observer = a.quiet ? nullptr : &progress;
+  opt.observer = &progress;
   opt.stop = &g_stop;
+  opt.stop_now = &g_stop_now;
   // the live view and recording, built only when asked for
   viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
   const auto s = experiment::run_learning(config, *env, opt);

@@ -13,78 +13,13 @@
 #include <vector>
 
 #include "commands.h"
+#include "progress.h"
 #include "view_flags.h"
 #include "vrl/experiment/study.h"
 #include "vrl/viewer/study_view.h"
 
 namespace vrl::cli {
 namespace {
-
-// one terminal line for all parallel runs: finished stages and each running stage's trial
-class StudyProgress {
- public:
-  explicit StudyProgress(int total_stages) : total_(total_stages), tty_(isatty(STDERR_FILENO) != 0) {}
-
-  experiment::RunObserver* observer_for(const std::string& cond, int seed, const std::string& stage) {
-    std::lock_guard<std::mutex> lock(mu_);
-    observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, stage));
-    return &observers_.back();
-  }
-
-  // a stage taken from an earlier run counts as done without a trial to report
-  void resumed(const std::string& cond, int seed, const std::string& stage, bool say) {
-    std::lock_guard<std::mutex> lock(mu_);
-    ++done_;
-    ++resumed_;
-    if (say && !tty_) std::fprintf(stderr, "[study] %s/s%d/%s: finished in an earlier run, reused\n", cond.c_str(), seed, stage.c_str());
-  }
-
-  int resumed_count() const { return resumed_; }
-
-  void finish() {
-    std::lock_guard<std::mutex> lock(mu_);
-    if (tty_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  struct Obs final : experiment::RunObserver {
-    Obs(StudyProgress* p, std::string k) : owner(p), key(std::move(k)) {}
-    void on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& s) override {
-      owner->update(key, r.trial, s.best_hold_s, s.reached || r.trial == 0);
-    }
-    StudyProgress* owner;
-    std::string key;
-  };
-
-  void update(const std::string& key, int trial, double best, bool done) {
-    std::lock_guard<std::mutex> lock(mu_);
-    running_[key] = {trial, best};
-    if (done) {
-      running_.erase(key);
-      ++done_;
-    }
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_ < std::chrono::milliseconds(tty_ ? 200 : 15000) && !done) return;
-    last_ = now;
-    std::string line = fmt::format("[study] stages met the stop rule: {}/{}", done_, total_);
-    for (const auto& [k, v] : running_) line += fmt::format(" | {} t{} best {:.0f}s", k, v.first, v.second);
-    if (tty_) {
-      std::fprintf(stderr, "\r\033[K%s", line.substr(0, 240).c_str());
-    } else {
-      std::fprintf(stderr, "%s\n", line.c_str());
-    }
-    std::fflush(stderr);
-  }
-
-  int total_;
-  bool tty_;
-  std::mutex mu_;
-  std::deque<Obs> observers_;
-  std::map<std::string, std::pair<int, double>> running_;
-  int done_ = 0;
-  int resumed_ = 0;
-  std::chrono::steady_clock::time_point last_{};
-};
 
 struct StudyArgs {
   std::string config;
@@ -107,22 +42,20 @@ int run_study(const StudyArgs& a) {
   std::vector<std::string> overrides = a.sets;
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto base = experiment::load_config(a.config, overrides);
-  StudyProgress progress(a.seeds * 5);
+  StudyProgress progress(a.seeds * 5, a.quiet);
   experiment::StudyOptions opt;
   opt.out_dir = a.out;
   opt.seeds = a.seeds;
   opt.first_seed = a.first_seed;
   opt.jobs = a.jobs;
   opt.stop = &g_stop;
+  opt.stop_now = &g_stop_now;
   opt.resume = a.resume;
-  if (!a.quiet) {
-    opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
-      return progress.observer_for(c, s, st);
-    };
-  }
-  opt.on_stage_end = [&](const experiment::StageResult& r) {
-    if (r.resumed) progress.resumed(r.condition, r.seed, r.stage, !a.quiet);
+  // quiet, the observers still say what a pending stop waits for
+  opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
+    return progress.observer_for(c, s, st);
   };
+  opt.on_stage_end = [&](const experiment::StageResult& r) { progress.stage_end(r); };
   // the live view, built only with --view, after the progress line so both get every event
   viewer::StudyView view(a.view, base, opt);
   const auto table = experiment::run_table1(base, opt);
@@ -131,11 +64,7 @@ int run_study(const StudyArgs& a) {
     std::printf("%d stages were finished in an earlier run and reused (--resume)\n", progress.resumed_count());
   }
   std::printf("Table 1: trials on the real task (median, range; paper)\n");
-  for (const auto& row : table["conditions"]) {
-    std::printf("  %-18s %s  median %s  range %s-%s  (paper %s)\n", row["name"].get<std::string>().c_str(),
-                row["trials"].dump().c_str(), row["median"].dump().c_str(), row["min"].dump().c_str(),
-                row["max"].dump().c_str(), row["paper"].dump().c_str());
-  }
+  for (const auto& row : table["conditions"]) std::printf("%s\n", table_row_text(row).c_str());
   std::printf("summary: %s/index.md\n", a.out.c_str());
   return 0;
 }

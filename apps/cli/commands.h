@@ -7,10 +7,9 @@
 #include <functional>
 #include <vector>
 
-namespace vrl::cli {
+#include "stop.h"  // g_stop: long commands end cleanly when it turns true
 
-/// Set by SIGINT/SIGTERM; long commands end cleanly when it turns true.
-extern std::atomic<bool> g_stop;
+namespace vrl::cli {
 
 struct Command {
   CLI::App* app = nullptr;

@@ -2,20 +2,12 @@
 
 #include <CLI/CLI.hpp>
 
-#include <csignal>
 #include <cstdio>
 #include <vector>
 
 #include "commands.h"
+#include "stop.h"
 #include "vrl/core/check.h"
-
-namespace vrl::cli {
-std::atomic<bool> g_stop{false};
-}  // namespace vrl::cli
-
-namespace {
-void on_signal(int) { vrl::cli::g_stop.store(true); }
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"vrl: robot task learning by reinforcement learning in virtual space"};
@@ -31,8 +23,7 @@ int main(int argc, char** argv) {
   vrl::cli::add_view_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  vrl::cli::install_stop_handlers();
   try {
     for (const auto& c : commands) {
       if (c.app->parsed()) return c.run();

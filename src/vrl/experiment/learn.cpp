@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -44,12 +45,18 @@ void prepare_out_dir(const fs::path& dir) {
 // the first seconds of the current trial, in buffers sized once
 class TraceRecorder final : public envs::ControlObserver {
  public:
-  TraceRecorder(std::size_t capacity, envs::ControlObserver* next) : next_(next) {
+  TraceRecorder(std::size_t capacity, envs::ControlObserver* next) : cap_(capacity), next_(next) {
     buf_.reserve(capacity);
+    prev_.reserve(capacity);
   }
-  void begin_trial() { buf_.clear(); }
+  // the previous trial's trace is kept, for a trial that is made void
+  void begin_trial() {
+    std::swap(buf_, prev_);
+    buf_.clear();
+  }
+  void void_trial() { std::swap(buf_, prev_); }
   void on_control_step(const envs::ControlSample& s) override {
-    if (buf_.size() < buf_.capacity()) buf_.push_back(s);
+    if (buf_.size() < cap_) buf_.push_back(s);
     if (next_ != nullptr) next_->on_control_step(s);
   }
   std::string csv() const {
@@ -62,7 +69,8 @@ class TraceRecorder final : public envs::ControlObserver {
   }
 
  private:
-  std::vector<envs::ControlSample> buf_;
+  std::size_t cap_;
+  std::vector<envs::ControlSample> buf_, prev_;
   envs::ControlObserver* next_;
 };
 
@@ -163,6 +171,10 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
                           {"reached", s.reached}, {"init_model", init_record}};
   };
 
+  // with stop_now, the model as the last whole trial left it, for a trial made void
+  learning::Model before_trial;
+  bool voided = false;
+
   RunSummary sum;
   int streak = 0;
   int faults_in_a_row = 0;
@@ -174,13 +186,29 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     }
     const int trial = sum.trials + 1;
     trace.begin_trial();
+    if (options.stop_now != nullptr) before_trial = learner.model();
     learner.begin_trial();
     auto obs = env.reset(env_rng);
     double reward = c.reward.alive;
     int steps = 0;
     bool failed = false;
     bool fault = false;
+    bool stop_seen = false;
+    const auto trial_start = std::chrono::steady_clock::now();
     while (steps < c.run.success_steps) {
+      if (options.stop != nullptr && options.stop->load(std::memory_order_relaxed)) {
+        if (options.stop_now != nullptr && options.stop_now->load()) {
+          voided = true;
+          break;
+        }
+        if (!stop_seen && options.observer != nullptr) {
+          // a paced or converged trial can run for minutes: say how long, at this pace
+          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - trial_start).count();
+          const double left = steps > 0 ? elapsed / steps * (c.run.success_steps - steps) : std::nan("");
+          options.observer->on_stop_pending(trial, left);
+        }
+        stop_seen = true;
+      }
       const auto d = learner.decide(to_state(obs), reward, learner_rng);
       if (options.observer != nullptr) options.observer->on_decision(trial, obs, d);
       const auto r = env.step(d.u_m, env_rng);
@@ -198,6 +226,11 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
         break;
       }
       reward = c.reward.alive;
+    }
+    if (voided) {
+      sum.interrupted = true;
+      trace.void_trial();
+      break;
     }
     if (!failed && !fault) learner.end_time_limit();
 
@@ -238,7 +271,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     }
   }
 
-  learning::save_model(learner.model(), provenance(sum), (dir / "model.vrlm").string());
+  learning::save_model(voided ? before_trial : learner.model(), provenance(sum), (dir / "model.vrlm").string());
   write_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   write_atomically(dir / "summary.json", sum.to_json(c, init_record).dump(2) + "\n");

@@ -53,6 +53,10 @@ class RunObserver {
   virtual void on_trial(const TrialRecord& record, const RunSummary& so_far) = 0;
   virtual void on_decision(int /*trial*/, const envs::Observation& /*obs*/,
                            const learning::Decision& /*d*/) {}
+  /// Called once when RunOptions::stop is seen in the middle of a trial, which then runs to its
+  /// end: `wall_s_left` is the wall time it may still take at the pace so far (NaN before the
+  /// first step).
+  virtual void on_stop_pending(int /*trial*/, double /*wall_s_left*/) {}
 };
 
 struct RunOptions {
@@ -60,7 +64,11 @@ struct RunOptions {
   std::string init_model;         ///< model file to continue from; empty for a fresh learner
   RunObserver* observer = nullptr;
   envs::ControlObserver* control_observer = nullptr;  ///< every control period (live view)
-  const std::atomic<bool>* stop = nullptr;            ///< set asynchronously to end the run
+  const std::atomic<bool>* stop = nullptr;            ///< set asynchronously to end the run after this trial
+  /// Set asynchronously (with `stop`) to end the run now: the trial in progress is void, so
+  /// nothing of it is written or kept (trials.csv, model.vrlm and trace.csv are the last whole
+  /// trial's) and every file is written whole.
+  const std::atomic<bool>* stop_now = nullptr;
 };
 
 /// The environment a config names. Throws core::InputError for one that cannot be built.

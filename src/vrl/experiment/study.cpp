@@ -183,6 +183,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
           ro.out_dir = dir.string();
           ro.init_model = init;
           ro.stop = opt.stop;
+          ro.stop_now = opt.stop_now;
           ro.observer = opt.observer_for ? opt.observer_for(chain.cond.name, chain.seed, stage) : nullptr;
           ro.control_observer =
               opt.control_observer_for ? opt.control_observer_for(chain.cond.name, chain.seed, stage) : nullptr;

@@ -38,6 +38,7 @@ struct StudyOptions {
   int first_seed = 1;
   int jobs = 0;  ///< parallel runs; 0 = one per core
   const std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* stop_now = nullptr;  ///< RunOptions::stop_now for every stage
   /// Reuse a stage whose folder already holds a finished run (summary.json, not interrupted)
   /// of the same resolved config and the same initial model, instead of running it again.
   /// A study that crashed or was stopped then continues where it was, and a finished study

@@ -54,6 +54,9 @@ class RunFanout final : public experiment::RunObserver {
   void on_decision(int trial, const envs::Observation& obs, const learning::Decision& d) override {
     for (std::size_t i = 0; i < n_; ++i) to_[i]->on_decision(trial, obs, d);
   }
+  void on_stop_pending(int trial, double wall_s_left) override {
+    for (std::size_t i = 0; i < n_; ++i) to_[i]->on_stop_pending(trial, wall_s_left);
+  }
 
  private:
   static constexpr std::size_t kMax = 4;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -166,6 +167,44 @@ TEST(Learn, TraceHoldsTheFirstSecondsOfTheLastTrial) {
   EXPECT_THAT(trace, HasSubstr("t_s,x_command_m,x_measured_m,theta_deg\n0.02,"));
   EXPECT_LE(std::count(trace.begin(), trace.end(), '\n'), 1 + 25);
   fs::remove_all(dir);
+}
+
+// a second Ctrl-C ends the run in the middle of a trial: that trial is void, so the files are
+// those of a run that ended before it, byte for byte
+TEST(Learn, StopNowVoidsTheTrialInProgress) {
+  struct StopInTrial final : RunObserver {
+    std::atomic<bool> stop{false}, now{false};
+    int pending_trial = 0;
+    double pending_left = -1;
+    void on_decision(int trial, const envs::Observation&, const learning::Decision&) override {
+      if (trial == 3 && ++decisions == 1) stop = true;  // the first Ctrl-C, mid-trial
+      if (trial == 3 && decisions == 2) now = true;      // the second
+    }
+    void on_trial(const TrialRecord&, const RunSummary&) override {}
+    void on_stop_pending(int trial, double left) override {
+      pending_trial = trial;
+      pending_left = left;
+    }
+    int decisions = 0;
+  } obs;
+  const auto whole = fresh_dir("stop_whole");
+  const auto cut = fresh_dir("stop_cut");
+  run(small(2), whole);
+  auto c = small(10);
+  auto env = make_env(c);
+  RunOptions o;
+  o.out_dir = cut.string();
+  o.observer = &obs;
+  o.stop = &obs.stop;
+  o.stop_now = &obs.now;
+  const auto s = run_learning(c, *env, o);
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_EQ(s.trials, 2);
+  EXPECT_EQ(obs.pending_trial, 3);
+  EXPECT_GT(obs.pending_left, 0.0);  // time to the trial's end at this pace
+  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv"}) EXPECT_EQ(slurp(cut / f), slurp(whole / f)) << f;
+  fs::remove_all(whole);
+  fs::remove_all(cut);
 }
 
 }  // namespace

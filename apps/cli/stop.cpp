@@ -1,0 +1,39 @@
+#include "stop.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <csignal>
+
+namespace vrl::cli {
+
+std::atomic<bool> g_stop{false};
+std::atomic<bool> g_stop_now{false};
+std::atomic<int> g_stop_signal{0};
+
+namespace {
+void on_signal(int sig) {
+  // lock-free atomics only: this runs inside a signal handler
+  if (g_stop.load()) {
+    g_stop_now.store(true);
+  } else {
+    g_stop_signal.store(sig);
+    g_stop.store(true);
+  }
+}
+}  // namespace
+
+void install_stop_handlers() {
+  static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+std::string stop_pending_message(const std::string& what, double wall_s_left, int signal) {
+  const std::string left = std::isfinite(wall_s_left) ? fmt::format(" (at most {:.0f} s left)", std::ceil(wall_s_left)) : "";
+  const std::string again = signal == SIGINT ? "Ctrl-C again to stop now"
+                                             : fmt::format("send {} again to stop now", signal == SIGTERM ? "SIGTERM" : "the signal");
+  return fmt::format("{}stopping after this trial{}; {}", what.empty() ? "" : what + ": ", left, again);
+}
+
+}  // namespace vrl::cli
