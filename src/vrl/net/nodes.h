@@ -42,7 +42,10 @@ int port_offset(pb::Role role);
 experiment::Config config_from_toml(const std::string& text, const std::string& source,
                                     const std::function<void(experiment::Config&)>& before_validate = {});
 
-/// Where safety events and link faults go: one line each, "<clock> <node>: <cause>", to
+/// The wall-clock time now in UTC, ISO-8601 with milliseconds: "2026-12-16T14:30:05.123Z".
+std::string utc_stamp();
+
+/// Where safety events and link faults go: one line each, "[<UTC ISO-8601>] <node>: <cause>", to
 /// stderr and, when opened, to a file that is flushed at every line. Safe to call from several
 /// threads (a server's authenticator logs refused clients from its own).
 class EventLog {

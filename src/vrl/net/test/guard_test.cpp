@@ -1,6 +1,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
 #include "vrl/net/nodes.h"
 
 namespace vrl::net {
@@ -59,6 +66,66 @@ TEST_F(GuardTest, RejectsDuplicatedOutOfOrderAndSkippedPeriods) {
   // realtime: a gap is allowed, but a command that waited in a queue is stale
   EXPECT_EQ(g.check(sp(4, 0.0, 0.0), false, 0.001), "");
   EXPECT_THAT(g.check(sp(4, 0.0, 0.0), false, 0.001 + net.watchdog_s + 0.01), HasSubstr("stale set point"));
+}
+
+// events.log is read beside other machines' logs: its stamps are UTC wall-clock time, not
+// seconds since this machine booted
+TEST(EventLog, StampsLinesInUtcIso8601) {
+  const auto path = std::filesystem::temp_directory_path() / ("vrl_events_" + std::to_string(getpid()) + ".log");
+  std::filesystem::remove(path);
+  const std::time_t before = std::time(nullptr);
+  {
+    EventLog log("robot");
+    log.set_echo(false);
+    log.open(path.string());
+    log.log("watchdog: no set point for 0.5 s");
+  }
+  const std::time_t after = std::time(nullptr);
+  std::ifstream f(path);
+  std::string line;
+  ASSERT_TRUE(std::getline(f, line));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(line, m, std::regex(R"(\[(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d)\.\d{3}Z\] robot: watchdog: no set point for 0\.5 s)")))
+      << line;
+  std::tm tm{};
+  ASSERT_NE(strptime(m[1].str().c_str(), "%Y-%m-%dT%H:%M:%S", &tm), nullptr);
+  const std::time_t stamped = timegm(&tm);
+  EXPECT_GE(stamped, before);
+  EXPECT_LE(stamped, after);
+  std::filesystem::remove(path);
+}
+
+// every numeric net.* setting has a plausible range, named with its key when refused
+TEST(NetConfig, EverySettingHasAPlausibleRange) {
+  struct Keys {
+    std::vector<std::string> names;
+    void operator()(std::string_view k, double&, std::string_view = {}) { names.emplace_back(k); }
+    void operator()(std::string_view k, int&, std::string_view = {}) { names.emplace_back(k); }
+    void operator()(std::string_view, std::int64_t&, std::string_view = {}) {}
+    void operator()(std::string_view, bool&, std::string_view = {}) {}
+    void operator()(std::string_view, std::string&, std::string_view = {}) {}
+  } keys;
+  experiment::Config c;
+  experiment::visit(keys, c);
+  int checked = 0;
+  for (const auto& k : keys.names) {
+    if (k.rfind("net.", 0) != 0) continue;
+    for (const char* v : {"1e300", "-1e300", "2147483647", "-2147483648"}) {
+      const bool is_int = std::string_view(v).find('e') == std::string_view::npos;
+      std::string error = "(accepted)";
+      try {
+        const auto loaded = experiment::load_config("", {k + "=" + v});
+        validate(loaded.net);
+      } catch (const core::InputError& e) {
+        error = e.what();
+      }
+      // an integer setting refuses a float by type, not by range: only its own kind matters
+      if (!is_int && error.find("must be an integer") != std::string::npos) continue;
+      EXPECT_THAT(error, HasSubstr(k)) << k << "=" << v;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
 }
 
 TEST(NetConfig, BadValuesAreNamed) {
