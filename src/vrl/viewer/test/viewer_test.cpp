@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <thread>
 
 #include "vrl/core/check.h"
@@ -68,10 +69,20 @@ TEST(LiveView, StreamsTheRunToAClient) {
   std::thread client([&] {
     httplib::Client c("127.0.0.1", view.port());
     c.set_read_timeout(10, 0);
+    bool row50 = false, samples = false;
+    std::size_t parsed = 0;
     c.Get("/api/stream", [&](const char* data, std::size_t n) {
       body.append(data, n);
-      // the 50th trial's row and a frame with samples
-      if (body.find("[50,") != std::string::npos && body.find("\"samples\":[[") != std::string::npos) {
+      // the 50th trial's row in a trials event and a frame with samples, each looked for in
+      // its own kind of event: a frame's samples of trial 50 also read "[50,", and a client
+      // whose first frame came after the run stopped there before the trials that follow it
+      for (auto end = body.find("\n\n", parsed); end != std::string::npos; end = body.find("\n\n", parsed)) {
+        const std::string_view ev(body.data() + parsed, end - parsed);
+        parsed = end + 2;
+        if (ev.starts_with("event: trials")) row50 = row50 || ev.find("[50,") != std::string_view::npos;
+        if (ev.starts_with("event: frame")) samples = samples || ev.find("\"samples\":[[") != std::string_view::npos;
+      }
+      if (row50 && samples) {
         got_all.store(true);
         return false;
       }
