@@ -215,6 +215,10 @@ struct LiveView::Impl {
     bool all_done = !ps.empty();
     for (std::size_t i = 0; i < ps.size(); ++i) {
       Panel& p = *ps[i];
+      // done before the buffers: finish() comes after the stage's last trial, so a frame that
+      // says done carries that trial's progress, samples and row (read the other way round, a
+      // frame could say "finished" beside the trial count before the last)
+      const bool done = p.done.load(std::memory_order_acquire);
       samples.clear();
       decisions.clear();
       std::uint64_t skipped = 0;
@@ -225,11 +229,11 @@ struct LiveView::Impl {
       // a slot never written reads as zeros: a panel whose run has not started has no progress
       const bool have_progress = p.progress.version() != 0 && p.progress.read(pr);
       const auto version = p.progress.version();
-      const bool done = p.done.load(std::memory_order_acquire);
       all_done = all_done && done;
       changed = changed || p.next_sample != s_before || p.next_decision != d_before ||
                 version != p.progress_version || (done && !p.done_sent);
-      p.progress_version = version;
+      // a read that lost its race to the writer is tried again next frame
+      if (have_progress || version == 0) p.progress_version = version;
       p.done_sent = done;
 
       if (i) e += ',';
