@@ -529,7 +529,11 @@
       const f = JSON.parse(ev.data);
       view.frames++;
       received++;
+      const known = panels.size;
       for (const p of f.panels) panel(p.name).onFrame(p);
+      // new panels get their chains into the overview now, not at its next quarter-second
+      // refresh: a page that had its first frames could still show no overview
+      if (panels.size !== known) updateOverview();
       const all = [...panels.values()];
       if (all.length && all.every((p) => p.done)) setStatus('run finished', 'done');
     });
