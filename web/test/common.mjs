@@ -78,6 +78,19 @@ export function tally(name) {
 
 export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
+// Polls `probe` (sync or async) every `everyMs` until it returns a truthy value or `timeoutMs`
+// passes: a test waits on a condition with a deadline, never on a fixed sleep. Resolves with
+// { ok, value }, value being the last thing probe returned.
+export async function waitUntil(probe, { timeoutMs = 10000, everyMs = 100 } = {}) {
+  const until = Date.now() + timeoutMs;
+  for (;;) {
+    const value = await probe();
+    if (value) return { ok: true, value };
+    if (Date.now() > until) return { ok: false, value };
+    await sleep(everyMs);
+  }
+}
+
 // Debian's chromium, headless through playwright-core, in a throwaway profile. Returns the
 // browser context, a list of cleanups for what the test starts (stopAll), fail (runs them,
 // closes the browser and exits 1; also taken on an unhandled rejection) and close.

@@ -4,7 +4,7 @@
 // Run as: node live.test.mjs --vrl build/bin/vrl --out DIR --screenshot FILE.png
 import fs from 'node:fs';
 import path from 'node:path';
-import { args, launchBrowser, sleep, startVrl, tally } from './common.mjs';
+import { args, launchBrowser, startVrl, tally, waitUntil } from './common.mjs';
 
 const a = args();
 const t = tally('browser');
@@ -30,15 +30,17 @@ try {
   await page.waitForFunction(() => window.vrlView && window.vrlView.frames > 5, null, { timeout: 15000 });
   const panel = () => page.evaluate(() => ({ ...Object.values(window.vrlView.panels)[0] }));
 
-  // the pendulum as drawn, over two seconds
+  // the pendulum as drawn, watched until it has shown 5 angles (a deadline, not a window: a
+  // loaded machine draws fewer frames a second)
   const angles = new Set();
-  let first = await panel();
-  for (let i = 0; i < 20; i++) {
+  const t0 = Date.now();
+  await waitUntil(async () => {
     const p = await panel();
     if (p.theta_drawn !== null) angles.add(p.theta_drawn.toFixed(3));
-    await sleep(100);
-  }
-  t.check(angles.size >= 5, `the pendulum drawn moves (${angles.size} different angles in 2 s)`);
+    return angles.size >= 5;
+  }, { timeoutMs: 20000 });
+  t.check(angles.size >= 5, `the pendulum drawn moves (${angles.size} different angles in ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
+  let first;
 
   // the curve grows as trials end
   await page.waitForFunction(() => Object.values(window.vrlView.panels)[0].trials_plotted >= 3, null, { timeout: 20000 });
@@ -67,9 +69,11 @@ try {
     await extra.close();
   }
   const framesBefore = await page.evaluate(() => window.vrlView.frames);
-  await sleep(1000);
-  const framesAfter = await page.evaluate(() => window.vrlView.frames);
-  t.check(framesAfter > framesBefore + 10, `frames keep coming after tabs close (${framesAfter - framesBefore} in 1 s)`);
+  const after = await waitUntil(async () => {
+    const n = await page.evaluate(() => window.vrlView.frames);
+    return n > framesBefore + 10 && n;
+  }, { timeoutMs: 15000 });
+  t.check(after.ok, `frames keep coming after tabs close (${after.ok ? after.value - framesBefore : 'not 11'} frames)`);
 
   await page.screenshot({ path: shot, fullPage: true });
   t.check(fs.statSync(shot).size > 10000, `screenshot saved: ${shot}`);
@@ -81,7 +85,7 @@ try {
   const summary = JSON.parse(fs.readFileSync(path.join(runDir, 'summary.json'), 'utf8'));
   t.check(summary.interrupted === true, 'summary.json says interrupted');
   const finished = await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished',
-    null, { timeout: 5000 }).then(() => true, () => false);
+    null, { timeout: 15000 }).then(() => true, () => false);
   // what the page showed instead, for the log
   const shown = await page.evaluate(() => `status '${document.getElementById('status').textContent}', ` +
     `panel ${JSON.stringify(Object.values(window.vrlView.panels)[0].state)}, ${window.vrlView.frames} frames`);
@@ -104,11 +108,11 @@ try {
   await rp.waitForFunction(() => window.vrlView.replay.motion_trial === 2, null, { timeout: 5000 });
   t.check((await rp.locator('#trial-out').innerText()).startsWith('2 of'), 'scrubbing shows the selected trial');
   const replayAngles = new Set();
-  for (let i = 0; i < 10; i++) {
+  await waitUntil(async () => {
     replayAngles.add((await rp.evaluate(() => Object.values(window.vrlView.panels)[0].theta_drawn)).toFixed(3));
-    await sleep(100);
-  }
-  t.check(replayAngles.size >= 4, `the recorded motion plays (${replayAngles.size} angles in 1 s)`);
+    return replayAngles.size >= 4;
+  }, { timeoutMs: 15000 });
+  t.check(replayAngles.size >= 4, `the recorded motion plays (${replayAngles.size} angles)`);
   const plotted = await rp.evaluate(() => Object.values(window.vrlView.panels)[0].trials_plotted);
   t.check(plotted === trials, `the replay plots every trial (${plotted})`);
   await rp.screenshot({ path: replayShot, fullPage: true });

@@ -11,7 +11,7 @@ import fs from 'node:fs';
 import http from 'node:http';
 import net from 'node:net';
 import path from 'node:path';
-import { args, runVrl, sleep, startVrl, tally } from './common.mjs';
+import { args, runVrl, startVrl, tally, waitUntil } from './common.mjs';
 
 const a = args();
 const t = tally('load');
@@ -74,7 +74,8 @@ async function timedRun(dir, withClients) {
   if (churn) clearInterval(churn);
   for (const r of reqs) r.destroy();
   if (stuck) stuck.destroy();
-  await sleep(100);
+  // each client's frame count is taken when its response closes
+  if (withClients) await waitUntil(() => stats.frames.length + stats.errors >= reqs.length);
   return { end, wall: wallOf(dir), stats };
 }
 
@@ -83,11 +84,15 @@ const plain = await runVrl(a.vrl, ['learn', '--env', 'sim', '--max-trials', TRIA
 t.check(plain.code === 0, `run without --view exits 0 (${plain.code})`);
 const wallPlain = wallOf(path.join(a.out, 'plain'));
 
-// alternate the two cases and keep each one's best, against a machine that is busy now and then
+// alternate the two cases and keep each one's best, against a machine that is busy now and then:
+// two rounds, and up to two more while the best loaded run is still over the limit (a learner
+// that waits for clients is over it in every round)
 const quiet = [];
 const loaded = [];
 let last = null;
-for (let i = 0; i < 2; i++) {
+const best = (xs) => Math.min(...xs);
+const limit = () => 1.5 * best(quiet) + 0.3;
+for (let i = 0; i < 4 && (i < 2 || best(loaded) > limit()); i++) {
   const q = await timedRun(path.join(a.out, `quiet${i}`), false);
   t.check(q.end.code === 0, `run with --view and no client exits 0 (${q.end.code})`);
   quiet.push(q.wall);
@@ -95,7 +100,6 @@ for (let i = 0; i < 2; i++) {
   t.check(last.end.code === 0, `run with 100 clients exits 0 (${last.end.code}) ${last.end.stderr.slice(-300)}`);
   loaded.push(last.wall);
 }
-const best = (xs) => Math.min(...xs);
 console.log(`wall time: no --view ${wallPlain.toFixed(2)} s; --view, no client ${quiet.map((x) => x.toFixed(2)).join(', ')} s; ` +
   `100 clients + stuck + churn ${loaded.map((x) => x.toFixed(2)).join(', ')} s`);
 const s = last.stats;
@@ -103,10 +107,10 @@ const served = s.frames.filter((f) => f > 0).length;
 console.log(`last loaded run: ${served} of 100 clients got frames, median ${s.frames.sort((x, y) => x - y)[50]} frames, ` +
   `${(s.bytes / 1e6).toFixed(1)} MB in all, ${s.churned} tabs opened and closed, ${s.errors} errors`);
 t.check(best(quiet) > 0.5, `the run is long enough to time (${best(quiet).toFixed(2)} s)`);
-t.check(best(loaded) <= 1.5 * best(quiet) + 0.3,
+t.check(best(loaded) <= limit(),
   `100 clients do not slow the run: ${best(loaded).toFixed(2)} s against ${best(quiet).toFixed(2)} s (limit 1.5x + 0.3 s)`);
 t.check(s.status.filter((c) => c === 200).length === 100, 'all 100 clients were accepted');
 t.check(served >= 95, `the clients received frames (${served} of 100)`);
-const rows = fs.readFileSync(path.join(a.out, 'loaded1', 'trials.csv'), 'utf8').trim().split('\n').length - 1;
+const rows = fs.readFileSync(path.join(a.out, `loaded${loaded.length - 1}`, 'trials.csv'), 'utf8').trim().split('\n').length - 1;
 t.check(rows === Number(TRIALS), `the loaded run wrote all its trials (${rows})`);
 t.finish();

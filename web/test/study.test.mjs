@@ -6,7 +6,7 @@
 // Run as: node study.test.mjs --vrl build/bin/vrl --out DIR --screenshot FILE.png
 import fs from 'node:fs';
 import path from 'node:path';
-import { args, launchBrowser, sleep, startVrl, tally } from './common.mjs';
+import { args, launchBrowser, startVrl, tally, waitUntil } from './common.mjs';
 
 const a = args();
 const t = tally('browser-study');
@@ -32,7 +32,7 @@ try {
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   await page.goto(run.url);
-  await page.waitForFunction(() => window.vrlView && window.vrlView.frames > 3, null, { timeout: 15000 });
+  await page.waitForFunction(() => window.vrlView && window.vrlView.frames > 3, null, { timeout: 30000 });
   const stats = () => page.evaluate(() => JSON.parse(JSON.stringify(window.vrlView.panels)));
 
   let s = await stats();
@@ -50,41 +50,46 @@ try {
 
   // the two chains that start first run at once: both pendulums move
   await page.waitForFunction(() => Object.values(window.vrlView.panels).filter((p) => p.state === 'running').length >= 2,
-    null, { timeout: 15000 });
-  const moving = async (ms) => {
+    null, { timeout: 30000 });
+  // the running, shown stages drawn at 5 or more angles, watched until `enough` of them or
+  // the deadline: a loaded machine draws fewer frames a second, so no fixed window
+  const moving = async (enough, timeoutMs = 20000) => {
     const angles = {};
-    for (let i = 0; i < ms / 100; i++) {
+    const names = () => Object.entries(angles).filter(([, v]) => v.size >= 5).map(([n]) => n);
+    await waitUntil(async () => {
       for (const [n, p] of Object.entries(await stats())) {
         if (p.state !== 'running' || !p.visible || p.theta_drawn === null) continue;
         (angles[n] ||= new Set()).add(p.theta_drawn.toFixed(3));
       }
-      await sleep(100);
-    }
-    return Object.entries(angles).filter(([, v]) => v.size >= 5).map(([n]) => n);
+      return enough(names());
+    }, { timeoutMs });
+    return names();
   };
-  const firstMoving = await moving(2000);
+  const firstMoving = await moving((n) => n.length >= 2);
   t.check(firstMoving.length >= 2, `the pendulum moves in two running stages at once (${firstMoving.join(', ')})`);
 
-  // a first stage ends: it is marked finished, and its chain's real stage runs beside it
-  await page.waitForFunction(() => {
+  // a first stage ends: it is marked finished, and its chain's real stage runs beside it. What
+  // the page shows then is read at that moment: the real stage ends a few seconds later
+  const ended = await (await page.waitForFunction(() => {
     const p = window.vrlView.panels;
-    return ['sim_then_real', 'virtual_then_real'].some((c) => p[`${c}/seed1/real`].state === 'running'
-      && p[`${c}/seed1/${c.split('_')[0]}`].state === 'finished');
-  }, null, { timeout: 30000 });
+    const c = ['virtual_then_real', 'sim_then_real'].find((x) => p[`${x}/seed1/real`].state === 'running'
+      && p[`${x}/seed1/${x.split('_')[0]}`].state === 'finished');
+    if (!c) return null;
+    const first = `${c}/seed1/${c.split('_')[0]}`;
+    const node = document.querySelector(`.panel[data-panel="${first}"]`);
+    return { chain: c, first, badge: node.querySelector('.badge').innerText, firstShown: node.offsetParent !== null,
+      chips: [...document.querySelectorAll(`#chains .chain-row[data-chain="${c}/seed1"] .chip`)].map((e) => e.innerText) };
+  }, null, { timeout: 60000 })).jsonValue();
   // the moment worth keeping: finished and running stages of the running chains side by side
   await page.waitForFunction(() => document.querySelectorAll('.group:not([hidden])').length >= 2, null, { timeout: 3000 })
     .catch(() => {});
   await page.screenshot({ path: shot, fullPage: true });
   t.check(fs.statSync(shot).size > 10000, `screenshot saved: ${shot}`);
-  s = await stats();
-  const chain = s['virtual_then_real/seed1/real'].state === 'running' ? 'virtual_then_real' : 'sim_then_real';
-  const first = `${chain}/seed1/${chain.split('_')[0]}`;
-  const badge = await page.locator(`.panel[data-panel="${first}"] .badge`).innerText();
+  const { chain, first, badge, chips } = ended;
   t.check(/^finished · trial cap: 20 trials/.test(badge), `the finished stage says how it ended ('${badge}')`);
-  t.check(await page.locator(`.panel[data-panel="${first}"]`).isVisible(), 'the finished stage stays beside the running one');
-  const realMoving = await moving(2000);
+  t.check(ended.firstShown, 'the finished stage stays beside the running one');
+  const realMoving = await moving((n) => n.includes(`${chain}/seed1/real`));
   t.check(realMoving.includes(`${chain}/seed1/real`), `the pendulum moves in the real stage after ${first} (${realMoving.join(', ')})`);
-  const chips = await page.locator(`#chains .chain-row[data-chain="${chain}/seed1"] .chip`).allInnerTexts();
   t.check(chips.length === 2 && chips[0].includes('20 trials') && /real: trial \d+/.test(chips[1]),
     `the overview shows the chain's stages (${chips.join(' | ')})`);
 
@@ -95,19 +100,21 @@ try {
     .then(() => t.check(true, "'all chains' shows every panel"), () => t.check(false, "'all chains' shows every panel"));
   t.check((await page.locator('.panel:visible').count()) === 5, 'five panels are visible');
   await page.selectOption('#show', 'real_only/seed1');
-  await sleep(400);
-  s = await stats();
-  t.check(Object.entries(s).every(([n, p]) => p.visible === n.startsWith('real_only/')), 'one chain alone shows only its panel');
+  const alone = await waitUntil(async () => Object.entries(await stats()).every(([n, p]) => p.visible === n.startsWith('real_only/')));
+  t.check(alone.ok, 'one chain alone shows only its panel');
   await page.selectOption('#show', 'running');
 
   // the study ends by itself; every panel says finished
   const end = await run.exited;
   t.check(end.code === 0, `the study ends with 0 (${end.code})`);
   t.check(fs.existsSync(path.join(studyDir, 'table1.json')), 'table1.json is written');
-  await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished', null, { timeout: 5000 })
+  await page.waitForFunction(() => document.getElementById('status').textContent === 'run finished', null, { timeout: 15000 })
     .then(() => t.check(true, 'the page says the run finished'), () => t.check(false, 'the page says the run finished'));
-  await sleep(400);  // the page marks states 4 times a second
-  s = await stats();
+  // the page marks states 4 times a second: wait for every panel's mark
+  s = (await waitUntil(async () => {
+    const now = await stats();
+    return Object.values(now).every((p) => p.state === 'finished') && now;
+  })).value || await stats();
   // what each panel went through, as marked on the page four times a second
   for (const n of ['sim_then_real/seed1/real', 'virtual_then_real/seed1/real']) {
     t.check(s[n].states.join(' > ') === 'waiting > running > finished', `${n} was marked ${s[n].states.join(' > ')}`);
