@@ -6,6 +6,7 @@
 
 #include <httplib.h>
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
@@ -20,11 +21,24 @@ namespace vrl::viewer::detail {
 /// core::InputError when it holds no public/index.html.
 std::string locate_web_dir();
 
+/// What one client, or many, can hold of the server.
+struct HttpLimits {
+  int workers = 16;  ///< connections served at once (each event stream holds one)
+  /// accepted connections waiting for a worker; past that the server stops accepting, and
+  /// new ones wait in the kernel's backlog instead of each holding a descriptor here
+  int waiting = 64;
+  /// a request's head (request line and headers) must be in within this many seconds of its
+  /// first byte: a client that trickles one byte at a time is cut off instead of holding a
+  /// worker for as long as it likes (every single read is still bounded by 5 s)
+  double head_timeout_s = 5.0;
+};
+
 class HttpServer {
  public:
   /// Sets up the static routes: / from web/public, /lib/uplot/ from web/node_modules.
-  /// `workers` bounds the requests served at once (each event stream holds one).
-  HttpServer(const std::string& web_dir, int workers);
+  /// Requests with more than one byte range are refused with 416 (a page needs at most one,
+  /// and httplib would copy the file once per range: 1000 ranges of a 25 kB file made 25 MB).
+  HttpServer(const std::string& web_dir, HttpLimits limits);
   ~HttpServer();
 
   httplib::Server& routes() { return server_; }
@@ -40,10 +54,17 @@ class HttpServer {
   std::string url() const;
 
  private:
-  // httplib listens with a backlog of 5; its socket is reachable from a subclass only
+  // httplib listens with a backlog of 5; its socket is reachable from a subclass only. The
+  // subclass also serves each connection itself, through a stream that bounds a request
+  // head's reads by one deadline (httplib 0.11 bounds each read only)
   struct Server : httplib::Server {
     socket_t socket() const { return svr_sock_; }
+    bool process_and_close_socket(socket_t sock) override;
+    double head_timeout_s = 5.0;
   };
+  class Pool;
+  struct Gate;
+  std::shared_ptr<Gate> gate_;
   Server server_;
   std::thread thread_;
   std::string host_;

@@ -165,7 +165,7 @@ Scene scene_of(const experiment::Config& c) {
 
 struct LiveView::Impl {
   explicit Impl(ViewOptions o)
-      : opt(std::move(o)), server(detail::locate_web_dir(), opt.max_clients + 16) {}
+      : opt(std::move(o)), server(detail::locate_web_dir(), detail::HttpLimits{.workers = opt.max_clients + 16}) {}
 
   ViewOptions opt;
   detail::HttpServer server;

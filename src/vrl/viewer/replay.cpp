@@ -130,7 +130,7 @@ RunFolder load_run(const std::string& dir) {
 
 struct ReplayView::Impl {
   Impl(RunFolder r, ViewOptions o)
-      : run(std::move(r)), opt(std::move(o)), server(detail::locate_web_dir(), 16) {}
+      : run(std::move(r)), opt(std::move(o)), server(detail::locate_web_dir(), detail::HttpLimits{}) {}
   RunFolder run;
   ViewOptions opt;
   detail::HttpServer server;
