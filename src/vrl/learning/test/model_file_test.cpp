@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -30,7 +31,7 @@ Model random_model(int K, std::uint64_t seed) {
 }
 
 std::string temp_path(const char* name) {
-  return (fs::temp_directory_path() / (std::string("vrl_model_test_") + name)).string();
+  return (fs::temp_directory_path() / ("vrl_model_test_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 
 std::string read_all(const std::string& p) {

@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -70,7 +71,7 @@ TEST(Params, MissingOrBrokenModel) {
   p.model_path = "x.xml";
   EXPECT_EQ(error_of(p), "physics: model file 'x.xml' not found");
 
-  const auto path = std::filesystem::temp_directory_path() / "vrl_physics_broken_model.xml";
+  const auto path = std::filesystem::temp_directory_path() / ("vrl_physics_broken_model_" + std::to_string(::getpid()) + ".xml");
   {
     std::ofstream out(path);
     out << "<mujoco><worldbody><body><joint type=\"nonsense\"/></body></worldbody></mujoco>\n";
