@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
@@ -25,12 +26,27 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// what a stand-in progress line receives, one per stage
+bool wait_for(const std::function<bool()>& cond, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!cond()) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+// what a stand-in progress line receives, one per stage. At the stage's third control step it
+// waits (bounded) until the client has had a frame with this stage's samples: a stage of three
+// trials lasts a few frames, which a client kept from running (a loaded machine) could miss
+// entirely, and it would then wait for them for ever
 struct Counts final : experiment::RunObserver, envs::ControlObserver {
   void on_trial(const experiment::TrialRecord&, const experiment::RunSummary&) override { ++trials; }
   void on_decision(int, const envs::Observation&, const learning::Decision&) override { ++decisions; }
-  void on_control_step(const envs::ControlSample&) override { ++steps; }
+  void on_control_step(const envs::ControlSample&) override {
+    if (++steps == 3 && sampled != nullptr) wait_for([&] { return sampled->load(); }, 10.0);
+  }
   int trials = 0, decisions = 0, steps = 0;
+  const std::atomic<bool>* sampled = nullptr;
 };
 
 const std::vector<std::string> kPanels = {"real_only/seed1/real", "sim_then_real/seed1/sim", "sim_then_real/seed1/real",
@@ -57,7 +73,8 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
   o.jobs = 2;
   // hooks already in place, as the progress line's: they must still get every event
   std::map<std::string, Counts> counts;
-  for (const auto& p : kPanels) counts[p];
+  std::map<std::string, std::atomic<bool>> sampled;  // by the client, read by the stages
+  for (const auto& p : kPanels) counts[p].sampled = &sampled[p];
   std::mutex mu;
   std::vector<experiment::StageResult> ended;
   o.observer_for = [&](const std::string& cond, int s, const std::string& st) -> experiment::RunObserver* {
@@ -80,9 +97,10 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
 
   Seen seen;
   std::string buf;
+  std::atomic<bool> got_all{false};
+  httplib::Client http("127.0.0.1", view.live()->port());
+  http.set_read_timeout(20, 0);
   std::thread client([&] {
-    httplib::Client http("127.0.0.1", view.live()->port());
-    http.set_read_timeout(20, 0);
     http.Get("/api/stream", [&](const char* data, std::size_t n) {
       buf.append(data, n);
       for (auto end = buf.find("\n\n"); end != std::string::npos; end = buf.find("\n\n")) {
@@ -98,13 +116,17 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
         for (const auto& p : j["panels"]) {
           const auto name = p["name"].get<std::string>();
           if (seen.frames == 0) seen.first_frame.push_back(name);
-          if (!p["samples"].empty()) seen.sampled.insert(name);
+          if (!p["samples"].empty()) {
+            seen.sampled.insert(name);
+            if (sampled.contains(name)) sampled.at(name).store(true);
+          }
           if (p["done"].get<bool>() && p.contains("note")) seen.finished[name] = p["note"].get<std::string>();
         }
         ++seen.frames;
       }
-      return !(seen.finished.size() == kPanels.size() && seen.sampled.size() == kPanels.size() &&
-               seen.with_trials.size() == kPanels.size());
+      got_all.store(seen.finished.size() == kPanels.size() && seen.sampled.size() == kPanels.size() &&
+                    seen.with_trials.size() == kPanels.size());
+      return !got_all.load();
     });
   });
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
@@ -114,6 +136,8 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
   ASSERT_EQ(view.live()->clients(), 1);
 
   experiment::run_table1(c, o);
+  // a stream that has not brought everything within 10 s is ended; the checks say what is missing
+  if (!wait_for([&] { return got_all.load(); }, 10.0)) http.stop();
   client.join();
 
   // panels made up front: all five are in the first frame, in the table's order

@@ -65,13 +65,13 @@ TEST(LiveView, StreamsTheRunToAClient) {
   EXPECT_EQ(&obs, &view.observer_for("sim"));
 
   std::string body;
-  std::atomic<bool> got_all{false};
+  std::atomic<bool> got_all{false}, saw_samples{false};
+  httplib::Client http("127.0.0.1", view.port());
+  http.set_read_timeout(10, 0);
   std::thread client([&] {
-    httplib::Client c("127.0.0.1", view.port());
-    c.set_read_timeout(10, 0);
     bool row50 = false, samples = false;
     std::size_t parsed = 0;
-    c.Get("/api/stream", [&](const char* data, std::size_t n) {
+    http.Get("/api/stream", [&](const char* data, std::size_t n) {
       body.append(data, n);
       // the 50th trial's row in a trials event and a frame with samples, each looked for in
       // its own kind of event: a frame's samples of trial 50 also read "[50,", and a client
@@ -82,6 +82,7 @@ TEST(LiveView, StreamsTheRunToAClient) {
         if (ev.starts_with("event: trials")) row50 = row50 || ev.find("[50,") != std::string_view::npos;
         if (ev.starts_with("event: frame")) samples = samples || ev.find("\"samples\":[[") != std::string_view::npos;
       }
+      saw_samples.store(samples);
       if (row50 && samples) {
         got_all.store(true);
         return false;
@@ -96,8 +97,23 @@ TEST(LiveView, StreamsTheRunToAClient) {
   experiment::RunOptions o;
   o.out_dir = fresh_dir("live").string();
   o.observer = &obs;
-  o.control_observer = &cobs;
+  // the run waits (bounded) at its third control step until the client has had a frame with
+  // samples: a client kept from running for the whole run (a loaded machine) would see only
+  // frames without new samples after it, and wait for them for ever
+  struct HoldUntilSeen final : envs::ControlObserver {
+    HoldUntilSeen(envs::ControlObserver& n, const std::atomic<bool>& s) : next(n), seen(s) {}
+    void on_control_step(const envs::ControlSample& s) override {
+      next.on_control_step(s);
+      if (++steps == 3) wait_for([&] { return seen.load(); }, 10.0);
+    }
+    envs::ControlObserver& next;
+    const std::atomic<bool>& seen;
+    int steps = 0;
+  } hold(cobs, saw_samples);
+  o.control_observer = &hold;
   experiment::run_learning(c, *env, o);
+  // a stream that has not brought everything within 10 s is ended; the checks say what is missing
+  if (!wait_for([&] { return got_all.load(); }, 10.0)) http.stop();
   client.join();
   EXPECT_TRUE(got_all.load()) << body.substr(0, 400);
   EXPECT_THAT(body, HasSubstr("event: frame"));
