@@ -100,7 +100,7 @@
       this.dirtyScene = true;
       this.dirtyHand = false;
       this.dirtyTrials = false;
-      this.stats = view.panels[name] = { theta_drawn: null, draws: 0, trials_plotted: 0, hand_points: 0, trial: null,
+      this.stats = view.panels[name] = { theta_drawn: null, moves: 0, draws: 0, trials_plotted: 0, hand_points: 0, trial: null,
         state: 'waiting', states: ['waiting'], note: null, visible: true };
       this.makeCharts();
       if (typeof ResizeObserver !== 'undefined') {
@@ -374,6 +374,8 @@
       ctx.fillStyle = '#1c7ed6';
       ctx.fillText('■ measured', W - 95, 18);
 
+      // how often the pendulum was drawn at a new angle, for tests that must not sample it in time
+      if (this.stats.theta_drawn !== null && s.thDeg !== this.stats.theta_drawn) this.stats.moves++;
       this.stats.theta_drawn = s.thDeg;
       this.stats.trial = s.trial ?? null;
       this.stats.draws++;

@@ -51,19 +51,13 @@ try {
   // the two chains that start first run at once: both pendulums move
   await page.waitForFunction(() => Object.values(window.vrlView.panels).filter((p) => p.state === 'running').length >= 2,
     null, { timeout: 30000 });
-  // the running, shown stages drawn at 5 or more angles, watched until `enough` of them or
-  // the deadline: a loaded machine draws fewer frames a second, so no fixed window
-  const moving = async (enough, timeoutMs = 20000) => {
-    const angles = {};
-    const names = () => Object.entries(angles).filter(([, v]) => v.size >= 5).map(([n]) => n);
-    await waitUntil(async () => {
-      for (const [n, p] of Object.entries(await stats())) {
-        if (p.state !== 'running' || !p.visible || p.theta_drawn === null) continue;
-        (angles[n] ||= new Set()).add(p.theta_drawn.toFixed(3));
-      }
-      return enough(names());
-    }, { timeoutMs });
-    return names();
+  // the stages the page has drawn at 5 new angles or more, as it counts them itself, waited
+  // for until `enough` of them or the deadline: sampled by the test instead, a stage's few
+  // seconds could pass unseen on a loaded machine
+  const moving = async (enough, timeoutMs = 30000) => {
+    const names = async () => Object.entries(await stats()).filter(([, p]) => p.moves >= 5).map(([n]) => n);
+    return (await waitUntil(async () => { const n = await names(); return enough(n) && n; }, { timeoutMs })).value
+      || await names();
   };
   const firstMoving = await moving((n) => n.length >= 2);
   t.check(firstMoving.length >= 2, `the pendulum moves in two running stages at once (${firstMoving.join(', ')})`);
