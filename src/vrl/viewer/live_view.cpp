@@ -172,6 +172,7 @@ struct LiveView::Impl {
 
   std::mutex panels_mu;
   std::deque<std::unique_ptr<Panel>> panels;
+  std::atomic<std::size_t> panel_count{0};
 
   std::mutex frame_mu;
   std::condition_variable frame_cv;
@@ -193,6 +194,7 @@ struct LiveView::Impl {
     }
     const auto cap = static_cast<std::size_t>(max_trials > 0 ? max_trials : 100000);
     panels.push_back(std::make_unique<Panel>(name, cap));
+    panel_count.store(panels.size());
     return *panels.back();
   }
 
@@ -335,13 +337,15 @@ struct LiveView::Impl {
     std::shared_ptr<const Frame> f;
     {
       std::unique_lock lk(frame_mu);
-      frame_cv.wait_for(lk, std::chrono::seconds(1),
-                        [&] { return stopping || (latest && latest->seq != st.last_seq); });
+      // a frame sampled while panels were being made (a study makes its panels in a row) is
+      // not sent: the sampler's next one has them all, so a page never starts with a few
+      const auto fresh = [&] { return latest && latest->seq != st.last_seq && latest->chunks.size() >= panel_count.load(); };
+      frame_cv.wait_for(lk, std::chrono::seconds(1), [&] { return stopping || fresh(); });
       if (stopping) return false;
-      f = latest;
+      if (fresh()) f = latest;
     }
     // nothing new for a second: a comment line keeps the stream open and finds closed tabs
-    if (!f || f->seq == st.last_seq) return sink.write(": idle\n\n", 8);
+    if (!f) return sink.write(": idle\n\n", 8);
     st.last_seq = f->seq;
     if (!sink.write(f->event.data(), f->event.size())) return false;
     if (st.pos.size() < f->chunks.size()) st.pos.resize(f->chunks.size());

@@ -122,6 +122,33 @@ TEST(LiveView, StreamsTheRunToAClient) {
   EXPECT_TRUE(wait_for([&] { return view.clients() == 0; }, 5.0));
 }
 
+// the first frame event a new client receives
+std::string first_frame(int port) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(10, 0);
+  std::string body;
+  c.Get("/api/stream", [&](const char* data, std::size_t n) {
+    body.append(data, n);
+    const auto at = body.find("event: frame");
+    return at == std::string::npos || body.find("\n\n", at) == std::string::npos;
+  });
+  const auto at = body.find("event: frame");
+  return at == std::string::npos ? std::string() : body.substr(at, body.find("\n\n", at) - at);
+}
+
+TEST(LiveView, AClientsFirstFrameHasEveryPanelMadeBeforeIt) {
+  ViewOptions o;
+  o.frame_hz = 1;  // a frame a second: a panel made just after one is not in it
+  LiveView view(o);
+  view.observer_for("a");
+  EXPECT_THAT(first_frame(view.port()), HasSubstr("\"name\":\"a\""));
+  // a study makes its panels in a row; a page opened then must not start with some of them
+  view.observer_for("b");
+  const std::string f = first_frame(view.port());
+  EXPECT_THAT(f, HasSubstr("\"name\":\"a\""));
+  EXPECT_THAT(f, HasSubstr("\"name\":\"b\""));
+}
+
 TEST(LiveView, APortInUseIsAnInputError) {
   LiveView a(ViewOptions{});
   ViewOptions o;
