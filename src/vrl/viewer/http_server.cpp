@@ -64,11 +64,11 @@ class DeadlineStream final : public httplib::Stream {
 
   void set_deadline(Clock::time_point t) {
     deadline_ = t;
-    late_ = false;
+    timed_out_ = false;
   }
   bool buffered() const { return pos_ < len_; }
-  /// A read failed because the request's deadline had passed.
-  bool late() const { return late_; }
+  /// A read of the request under way timed out (its deadline, or the read timeout).
+  bool timed_out() const { return timed_out_; }
 
   bool is_readable() const override { return buffered() || wait_ready(fd_, POLLIN, read_wait_ms()); }
   bool is_writable() const override { return wait_ready(fd_, POLLOUT, write_ms_); }
@@ -76,7 +76,7 @@ class DeadlineStream final : public httplib::Stream {
   ssize_t read(char* ptr, size_t size) override {
     if (!buffered()) {
       if (!wait_ready(fd_, POLLIN, read_wait_ms())) {
-        late_ = late_ || Clock::now() >= deadline_;
+        timed_out_ = true;
         return -1;
       }
       ssize_t n = 0;
@@ -116,7 +116,7 @@ class DeadlineStream final : public httplib::Stream {
   int fd_;
   int read_ms_, write_ms_;
   Clock::time_point deadline_ = Clock::time_point::max();
-  bool late_ = false;
+  bool timed_out_ = false;
   std::array<char, 4096> buf_{};
   std::size_t pos_ = 0, len_ = 0;
 };
@@ -189,8 +189,8 @@ bool HttpServer::Server::process_and_close_socket(socket_t sock) {
     strm.set_deadline(Clock::now() + head);
     bool closed = false;
     ok = process_request(strm, left == 1, closed, nullptr);
-    // httplib answers a head cut off by the deadline with 400 and would read on: hang up
-    if (!ok || closed || strm.late()) break;
+    // httplib answers a request cut off by a timeout with 400 and would read on: hang up
+    if (!ok || closed || strm.timed_out()) break;
   }
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);

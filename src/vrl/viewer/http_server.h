@@ -6,7 +6,6 @@
 
 #include <httplib.h>
 
-#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>

@@ -87,7 +87,7 @@ TEST(ViewServer, CutsOffARequestHeadSentAByteAtATime) {
   ::close(fd);
   EXPECT_TRUE(closed) << "the connection was still open after " << s << " s";
   // the head's deadline is 5 s; the rest is room for a loaded machine
-  EXPECT_LT(s, 12.0);
+  EXPECT_LT(s, 9.0);
 }
 
 TEST(ViewServer, BoundsTheConnectionsItHoldsOpen) {
