@@ -41,7 +41,11 @@ try {
   t.check(await page.locator('#overview').isVisible(), 'the overview of every chain is shown');
   t.check((await page.locator('#chains .chain-row').count()) === 3, 'the overview lists the three chains');
 
-  // a chain's stages share a row: its virtual stage beside its real stage
+  // a chain's stages share a row: its virtual stage beside its real stage. The page shows the
+  // chains under way, so wait (bounded) for that chain's first stage to start: on a loaded
+  // machine the other chain could be the only one started yet, and this one hidden
+  await page.waitForFunction(() => window.vrlView.panels['virtual_then_real/seed1/virtual'].visible
+    && window.vrlView.panels['virtual_then_real/seed1/virtual'].state !== 'waiting', null, { timeout: 30000 }).catch(() => {});
   const box = async (n) => page.locator(`.panel[data-panel="${n}"]`).boundingBox();
   const v = await box('virtual_then_real/seed1/virtual');
   const r = await box('virtual_then_real/seed1/real');
