@@ -22,7 +22,10 @@ TEST(SeqSlot, ReaderNeverSeesATornValue) {
     for (std::int64_t i = 1; !stop.load(); ++i) slot.write({i, 2.0 * static_cast<double>(i), -i});
   });
   int good = 0;
-  for (int k = 0; k < 200000; ++k) {
+  // 200000 reads at least, and on until some succeed or 10 s pass: on a loaded machine the
+  // writer can be preempted mid-write (the slot then reads as busy) for all of a fixed count
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (int k = 0; k < 200000 || (good == 0 && std::chrono::steady_clock::now() < until); ++k) {
     Pair p{};
     if (slot.read(p)) {
       ASSERT_EQ(p.b, 2.0 * static_cast<double>(p.a));
