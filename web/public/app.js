@@ -100,7 +100,7 @@
       this.dirtyScene = true;
       this.dirtyHand = false;
       this.dirtyTrials = false;
-      this.stats = view.panels[name] = { theta_drawn: null, draws: 0, trials_plotted: 0, hand_points: 0, trial: null,
+      this.stats = view.panels[name] = { theta_drawn: null, moves: 0, draws: 0, trials_plotted: 0, hand_points: 0, trial: null,
         state: 'waiting', states: ['waiting'], note: null, visible: true };
       this.makeCharts();
       if (typeof ResizeObserver !== 'undefined') {
@@ -374,6 +374,8 @@
       ctx.fillStyle = '#1c7ed6';
       ctx.fillText('■ measured', W - 95, 18);
 
+      // how often the pendulum was drawn at a new angle, for tests that must not sample it in time
+      if (this.stats.theta_drawn !== null && s.thDeg !== this.stats.theta_drawn) this.stats.moves++;
       this.stats.theta_drawn = s.thDeg;
       this.stats.trial = s.trial ?? null;
       this.stats.draws++;
@@ -529,7 +531,11 @@
       const f = JSON.parse(ev.data);
       view.frames++;
       received++;
+      const known = panels.size;
       for (const p of f.panels) panel(p.name).onFrame(p);
+      // new panels get their chains into the overview now, not at its next quarter-second
+      // refresh: a page that had its first frames could still show no overview
+      if (panels.size !== known) updateOverview();
       const all = [...panels.values()];
       if (all.length && all.every((p) => p.done)) setStatus('run finished', 'done');
     });

@@ -165,13 +165,14 @@ Scene scene_of(const experiment::Config& c) {
 
 struct LiveView::Impl {
   explicit Impl(ViewOptions o)
-      : opt(std::move(o)), server(detail::locate_web_dir(), opt.max_clients + 16) {}
+      : opt(std::move(o)), server(detail::locate_web_dir(), detail::HttpLimits{.workers = opt.max_clients + 16}) {}
 
   ViewOptions opt;
   detail::HttpServer server;
 
   std::mutex panels_mu;
   std::deque<std::unique_ptr<Panel>> panels;
+  std::atomic<std::size_t> panel_count{0};
 
   std::mutex frame_mu;
   std::condition_variable frame_cv;
@@ -193,6 +194,7 @@ struct LiveView::Impl {
     }
     const auto cap = static_cast<std::size_t>(max_trials > 0 ? max_trials : 100000);
     panels.push_back(std::make_unique<Panel>(name, cap));
+    panel_count.store(panels.size());
     return *panels.back();
   }
 
@@ -215,6 +217,10 @@ struct LiveView::Impl {
     bool all_done = !ps.empty();
     for (std::size_t i = 0; i < ps.size(); ++i) {
       Panel& p = *ps[i];
+      // done before the buffers: finish() comes after the stage's last trial, so a frame that
+      // says done carries that trial's progress, samples and row (read the other way round, a
+      // frame could say "finished" beside the trial count before the last)
+      const bool done = p.done.load(std::memory_order_acquire);
       samples.clear();
       decisions.clear();
       std::uint64_t skipped = 0;
@@ -225,11 +231,11 @@ struct LiveView::Impl {
       // a slot never written reads as zeros: a panel whose run has not started has no progress
       const bool have_progress = p.progress.version() != 0 && p.progress.read(pr);
       const auto version = p.progress.version();
-      const bool done = p.done.load(std::memory_order_acquire);
       all_done = all_done && done;
       changed = changed || p.next_sample != s_before || p.next_decision != d_before ||
                 version != p.progress_version || (done && !p.done_sent);
-      p.progress_version = version;
+      // a read that lost its race to the writer is tried again next frame
+      if (have_progress || version == 0) p.progress_version = version;
       p.done_sent = done;
 
       if (i) e += ',';
@@ -331,13 +337,15 @@ struct LiveView::Impl {
     std::shared_ptr<const Frame> f;
     {
       std::unique_lock lk(frame_mu);
-      frame_cv.wait_for(lk, std::chrono::seconds(1),
-                        [&] { return stopping || (latest && latest->seq != st.last_seq); });
+      // a frame sampled while panels were being made (a study makes its panels in a row) is
+      // not sent: the sampler's next one has them all, so a page never starts with a few
+      const auto fresh = [&] { return latest && latest->seq != st.last_seq && latest->chunks.size() >= panel_count.load(); };
+      frame_cv.wait_for(lk, std::chrono::seconds(1), [&] { return stopping || fresh(); });
       if (stopping) return false;
-      f = latest;
+      if (fresh()) f = latest;
     }
     // nothing new for a second: a comment line keeps the stream open and finds closed tabs
-    if (!f || f->seq == st.last_seq) return sink.write(": idle\n\n", 8);
+    if (!f) return sink.write(": idle\n\n", 8);
     st.last_seq = f->seq;
     if (!sink.write(f->event.data(), f->event.size())) return false;
     if (st.pos.size() < f->chunks.size()) st.pos.resize(f->chunks.size());

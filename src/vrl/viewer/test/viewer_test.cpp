@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <thread>
 
 #include "vrl/core/check.h"
@@ -64,14 +65,25 @@ TEST(LiveView, StreamsTheRunToAClient) {
   EXPECT_EQ(&obs, &view.observer_for("sim"));
 
   std::string body;
-  std::atomic<bool> got_all{false};
+  std::atomic<bool> got_all{false}, saw_samples{false};
+  httplib::Client http("127.0.0.1", view.port());
+  http.set_read_timeout(10, 0);
   std::thread client([&] {
-    httplib::Client c("127.0.0.1", view.port());
-    c.set_read_timeout(10, 0);
-    c.Get("/api/stream", [&](const char* data, std::size_t n) {
+    bool row50 = false, samples = false;
+    std::size_t parsed = 0;
+    http.Get("/api/stream", [&](const char* data, std::size_t n) {
       body.append(data, n);
-      // the 50th trial's row and a frame with samples
-      if (body.find("[50,") != std::string::npos && body.find("\"samples\":[[") != std::string::npos) {
+      // the 50th trial's row in a trials event and a frame with samples, each looked for in
+      // its own kind of event: a frame's samples of trial 50 also read "[50,", and a client
+      // whose first frame came after the run stopped there before the trials that follow it
+      for (auto end = body.find("\n\n", parsed); end != std::string::npos; end = body.find("\n\n", parsed)) {
+        const std::string_view ev(body.data() + parsed, end - parsed);
+        parsed = end + 2;
+        if (ev.starts_with("event: trials")) row50 = row50 || ev.find("[50,") != std::string_view::npos;
+        if (ev.starts_with("event: frame")) samples = samples || ev.find("\"samples\":[[") != std::string_view::npos;
+      }
+      saw_samples.store(samples);
+      if (row50 && samples) {
         got_all.store(true);
         return false;
       }
@@ -85,14 +97,56 @@ TEST(LiveView, StreamsTheRunToAClient) {
   experiment::RunOptions o;
   o.out_dir = fresh_dir("live").string();
   o.observer = &obs;
-  o.control_observer = &cobs;
+  // the run waits (bounded) at its third control step until the client has had a frame with
+  // samples: a client kept from running for the whole run (a loaded machine) would see only
+  // frames without new samples after it, and wait for them for ever
+  struct HoldUntilSeen final : envs::ControlObserver {
+    HoldUntilSeen(envs::ControlObserver& n, const std::atomic<bool>& s) : next(n), seen(s) {}
+    void on_control_step(const envs::ControlSample& s) override {
+      next.on_control_step(s);
+      if (++steps == 3) wait_for([&] { return seen.load(); }, 10.0);
+    }
+    envs::ControlObserver& next;
+    const std::atomic<bool>& seen;
+    int steps = 0;
+  } hold(cobs, saw_samples);
+  o.control_observer = &hold;
   experiment::run_learning(c, *env, o);
+  // a stream that has not brought everything within 10 s is ended; the checks say what is missing
+  if (!wait_for([&] { return got_all.load(); }, 10.0)) http.stop();
   client.join();
   EXPECT_TRUE(got_all.load()) << body.substr(0, 400);
   EXPECT_THAT(body, HasSubstr("event: frame"));
   EXPECT_THAT(body, HasSubstr("event: trials"));
   EXPECT_THAT(body, HasSubstr("\"name\":\"sim\""));
   EXPECT_TRUE(wait_for([&] { return view.clients() == 0; }, 5.0));
+}
+
+// the first frame event a new client receives
+std::string first_frame(int port) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(10, 0);
+  std::string body;
+  c.Get("/api/stream", [&](const char* data, std::size_t n) {
+    body.append(data, n);
+    const auto at = body.find("event: frame");
+    return at == std::string::npos || body.find("\n\n", at) == std::string::npos;
+  });
+  const auto at = body.find("event: frame");
+  return at == std::string::npos ? std::string() : body.substr(at, body.find("\n\n", at) - at);
+}
+
+TEST(LiveView, AClientsFirstFrameHasEveryPanelMadeBeforeIt) {
+  ViewOptions o;
+  o.frame_hz = 1;  // a frame a second: a panel made just after one is not in it
+  LiveView view(o);
+  view.observer_for("a");
+  EXPECT_THAT(first_frame(view.port()), HasSubstr("\"name\":\"a\""));
+  // a study makes its panels in a row; a page opened then must not start with some of them
+  view.observer_for("b");
+  const std::string f = first_frame(view.port());
+  EXPECT_THAT(f, HasSubstr("\"name\":\"a\""));
+  EXPECT_THAT(f, HasSubstr("\"name\":\"b\""));
 }
 
 TEST(LiveView, APortInUseIsAnInputError) {
