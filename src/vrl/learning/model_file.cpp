@@ -3,12 +3,12 @@
 #include <fmt/format.h>
 
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <vector>
 
 #include "vrl/core/check.h"
@@ -72,25 +72,45 @@ void save_model(const Model& model, const nlohmann::json& provenance, const std:
   put(out, fnv1a(out.data(), out.size()));
 
   const std::string tmp = path + ".tmp";
+  std::error_code ec;
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) throw core::InputError(fmt::format("cannot write model file '{}'", tmp));
     f.write(out.data(), static_cast<std::streamsize>(out.size()));
-    f.flush();
-    if (!f) throw core::InputError(fmt::format("failed writing model file '{}'", tmp));
+    f.close();  // the last bytes reach the file here, so the close is checked too
+    if (!f) {
+      const std::string why = std::strerror(errno);
+      std::filesystem::remove(tmp, ec);  // no half-written temporary left behind
+      throw core::InputError(fmt::format("writing model file '{}' failed: {}", path, why));
+    }
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw core::InputError(fmt::format("cannot move model file into '{}': {}", path, ec.message()));
 }
 
 LoadedModel load_model(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw core::InputError(fmt::format("model file '{}': cannot open", path));
-  const std::string in((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   const auto fail = [&](const std::string& why) -> core::InputError {
     return core::InputError(fmt::format("model file '{}': {}", path, why));
   };
+  // what the path is, before opening it: a FIFO would block the open, a device never ends
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (!fs::exists(st)) throw fail("cannot open");
+  if (fs::is_directory(st)) throw fail("is a folder, not a model file");
+  if (!fs::is_regular_file(st)) throw fail("not a regular file (a device, pipe or socket is no model file)");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  std::ifstream f(path, std::ios::binary);
+  if (ec || !f) throw fail("cannot open");
+  // the fixed part and the header first, so that the file's size is checked before its data is read
+  const auto read = [&](std::string& into, std::size_t n) {
+    const std::size_t had = into.size();
+    into.resize(had + n);
+    f.read(into.data() + had, static_cast<std::streamsize>(n));
+    into.resize(had + static_cast<std::size_t>(f.gcount()));
+  };
+  std::string in;
+  read(in, 16);
   if (in.size() < 16 || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0) {
     throw fail("not a vrl model file (bad magic)");
   }
@@ -101,7 +121,9 @@ LoadedModel load_model(const std::string& path) {
                            kModelFormatVersion));
   }
   const auto hlen = get<std::uint32_t>(in, at);
-  if (in.size() < at + hlen + 8) throw fail("truncated inside the header");
+  if (size < at + hlen + 8) throw fail("truncated inside the header");
+  read(in, hlen);
+  if (in.size() < at + hlen) throw fail("truncated inside the header");
   nlohmann::json header;
   try {
     header = nlohmann::json::parse(in.substr(at, hlen));
@@ -116,10 +138,14 @@ LoadedModel load_model(const std::string& path) {
   const long long K = header["units"].get<long long>();
   if (K < 0 || K > 10000000) throw fail(fmt::format("implausible unit count {}", K));
   const std::size_t need = at + static_cast<std::size_t>(K) * 6 * sizeof(double) + 8;
-  if (in.size() < need) {
+  if (size < need) {
+    throw fail(fmt::format("truncated: {} units need {} bytes, the file has {}", K, need, size));
+  }
+  if (size > need) throw fail(fmt::format("{} unexpected bytes after the data", size - need));
+  read(in, need - in.size());
+  if (in.size() != need) {
     throw fail(fmt::format("truncated: {} units need {} bytes, the file has {}", K, need, in.size()));
   }
-  if (in.size() > need) throw fail(fmt::format("{} unexpected bytes after the data", in.size() - need));
   std::size_t sum_at = need - 8;
   if (get<std::uint64_t>(in, sum_at) != fnv1a(in.data(), need - 8)) {
     throw fail("corrupted: checksum mismatch");

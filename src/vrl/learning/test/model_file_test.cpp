@@ -3,9 +3,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <vector>
 
 #include "vrl/core/check.h"
@@ -91,6 +97,36 @@ TEST(ModelFile, BadFilesNameTheProblem) {
 
   EXPECT_THAT(load_error(temp_path("missing.vrlm")), HasSubstr("cannot open"));
   fs::remove(path);
+}
+
+// what the path is, is checked before it is opened or read: a folder or a device is named as
+// such at once (/dev/zero was read for 1.9 GB, a folder ended in an abort), and a FIFO does not
+// block the open forever
+TEST(ModelFile, OnlyARegularFileIsOpened) {
+  EXPECT_THAT(load_error(fs::temp_directory_path().string()), HasSubstr("is a folder, not a model file"));
+  EXPECT_THAT(load_error("/dev/zero"), HasSubstr("not a regular file"));
+
+  const auto fifo = temp_path("fifo.vrlm");
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto error = std::async(std::launch::async, [&] { return load_error(fifo); });
+  if (error.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+    // the open blocks on a writer: be one, so that the test fails instead of hanging
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  }
+  EXPECT_THAT(error.get(), HasSubstr("not a regular file"));
+  fs::remove(fifo);
+}
+
+// a failed write leaves neither a half-written model nor its temporary
+TEST(ModelFile, AFailedSaveLeavesNoTemporary) {
+  const auto path = temp_path("full.vrlm");
+  fs::remove(path + ".tmp");
+  fs::create_symlink("/dev/full", path + ".tmp");
+  EXPECT_THROW(save_model(random_model(20, 1), {}, path), core::InputError);
+  EXPECT_FALSE(fs::exists(fs::symlink_status(path + ".tmp")));
+  EXPECT_FALSE(fs::exists(path));
 }
 
 }  // namespace
