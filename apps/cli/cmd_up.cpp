@@ -255,8 +255,9 @@ int run_up(const UpArgs& a) {
   std::vector<std::string> server_keys, client_keys;
   if (a.curve) {
     const auto kd = (dir / "keys").string();
-    net::write_keypair(net::generate_keypair(), kd, "node");
-    net::write_keypair(net::generate_keypair(), kd, "learner");
+    // this set's own throwaway keys, made anew each time
+    net::write_keypair(net::generate_keypair(), kd, "node", true);
+    net::write_keypair(net::generate_keypair(), kd, "learner", true);
     server_keys = {"--key", kd + "/node.key", "--allow", kd + "/learner.pub"};
     client_keys = {"--key", kd + "/learner.key", "--server-key", kd + "/node.pub"};
   }

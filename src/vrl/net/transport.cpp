@@ -1,6 +1,8 @@
 #include "vrl/net/transport.h"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -8,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -67,23 +70,43 @@ KeyPair generate_keypair() {
   return {pub, sec};
 }
 
-void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name) {
+void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name, bool replace) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw core::InputError("key folder '" + dir + "': cannot create it: " + ec.message());
   const auto base = std::filesystem::path(dir) / name;
   const std::string key = base.string() + ".key";
   const std::string pub = base.string() + ".pub";
-  {
-    std::ofstream f(key, std::ios::trunc);
-    if (!f) throw core::InputError("cannot write key file '" + key + "'");
-    f << "# vrl CURVE key pair '" << name << "': keep this file secret\npublic " << k.public_key
-      << "\nsecret " << k.secret_key << "\n";
+  for (const auto& p : {key, pub}) {
+    if (std::filesystem::exists(std::filesystem::symlink_status(p, ec))) {
+      if (!replace) throw core::InputError("key file '" + p + "' exists already: a key is never overwritten; remove it or choose another name");
+      std::filesystem::remove(p, ec);
+    }
   }
-  ::chmod(key.c_str(), 0600);
-  std::ofstream f(pub, std::ios::trunc);
-  if (!f) throw core::InputError("cannot write key file '" + pub + "'");
-  f << "# vrl CURVE public key '" << name << "'\npublic " << k.public_key << "\n";
+  std::vector<std::string> made;
+  // O_EXCL: a file that appeared meanwhile is not overwritten; the mode is set at creation, so
+  // the secret is never readable by others, not even for a moment
+  const auto write = [&](const std::string& path, mode_t mode, const std::string& text) {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+    if (fd < 0) throw core::InputError("cannot write key file '" + path + "': " + std::strerror(errno));
+    made.push_back(path);
+    std::size_t at = 0;
+    while (at < text.size()) {
+      const ssize_t w = ::write(fd, text.data() + at, text.size() - at);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) break;
+      at += static_cast<std::size_t>(w);
+    }
+    const int err = at < text.size() ? (errno != 0 ? errno : EIO) : 0;
+    if (::close(fd) != 0 || err != 0) {
+      const std::string why = std::strerror(err != 0 ? err : errno);
+      for (const auto& m : made) ::unlink(m.c_str());  // a pair or nothing
+      throw core::InputError("writing key file '" + path + "' failed: " + why);
+    }
+  };
+  write(key, 0600, "# vrl CURVE key pair '" + name + "': keep this file secret\npublic " + k.public_key +
+                       "\nsecret " + k.secret_key + "\n");
+  write(pub, 0644, "# vrl CURVE public key '" + name + "'\npublic " + k.public_key + "\n");
 }
 
 KeyPair read_key_file(const std::string& path, bool need_secret) {

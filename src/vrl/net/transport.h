@@ -28,9 +28,10 @@ struct KeyPair {
 /// A fresh key pair from libzmq (libsodium). Throws core::InputError if this libzmq lacks CURVE.
 KeyPair generate_keypair();
 
-/// Writes `dir/name.key` (public and secret, mode 0600) and `dir/name.pub` (public only).
-/// Throws core::InputError when the folder cannot be written.
-void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name);
+/// Writes `dir/name.key` (public and secret, created with mode 0600 before the secret is in it)
+/// and `dir/name.pub` (public only), both or neither. Throws core::InputError naming the file
+/// when either exists already (a key is never overwritten, unless `replace`) or a write fails.
+void write_keypair(const KeyPair& k, const std::string& dir, const std::string& name, bool replace = false);
 
 /// Reads a key file written by write_keypair (either file). Throws core::InputError naming the
 /// file and the problem; with `need_secret` a file without a secret key is an error.
