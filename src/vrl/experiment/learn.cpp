@@ -2,8 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -16,17 +21,22 @@ namespace vrl::experiment {
 namespace fs = std::filesystem;
 namespace {
 
-// a file written whole to a temporary name and renamed, so a crash leaves the old one intact
-void write_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw core::InputError(fmt::format("cannot write '{}'", tmp.string()));
-    f << text;
-    if (!f.flush()) throw core::InputError(fmt::format("failed writing '{}'", tmp.string()));
+// every byte of `data` to fd; false with errno set when a write fails
+bool write_all(int fd, const char* data, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, data, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      if (w == 0) errno = EIO;
+      return false;
+    }
+    data += w;
+    n -= static_cast<std::size_t>(w);
   }
-  fs::rename(tmp, path);
+  return true;
 }
+
+std::string os_error() { return std::strerror(errno); }
 
 void prepare_out_dir(const fs::path& dir) {
   std::error_code ec;
@@ -40,6 +50,41 @@ void prepare_out_dir(const fs::path& dir) {
   f.close();
   fs::remove(probe, ec);
 }
+
+// trials.csv, a row at a time as each trial ends: a row that cannot be written whole is cut off
+// again, so that after a full disk the file still holds only complete rows
+class RowFile {
+ public:
+  explicit RowFile(fs::path path) : path_(std::move(path)) {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw core::InputError(fmt::format("cannot write '{}': {}", path_.string(), os_error()));
+  }
+  RowFile(const RowFile&) = delete;
+  RowFile& operator=(const RowFile&) = delete;
+  ~RowFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  void append(const std::string& row) {
+    if (write_all(fd_, row.data(), row.size())) {
+      size_ += static_cast<off_t>(row.size());
+      return;
+    }
+    const std::string why = os_error();
+    const bool cut = ::ftruncate(fd_, size_) == 0;
+    throw core::InputError(fmt::format("writing '{}' failed: {}{}", path_.string(), why,
+                                       cut ? "; it keeps the complete rows before" : ""));
+  }
+  void close() {
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) throw core::InputError(fmt::format("writing '{}' failed: {}", path_.string(), os_error()));
+  }
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+  off_t size_ = 0;
+};
 
 // the first seconds of the current trial, in buffers sized once
 class TraceRecorder final : public envs::ControlObserver {
@@ -79,6 +124,101 @@ learning::State to_state(const envs::Observation& o) {
 
 }  // namespace
 
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw core::InputError(fmt::format("cannot write '{}': {}", path.string(), os_error()));
+  const bool written = write_all(fd, text.data(), text.size());
+  std::string why = written ? "" : os_error();
+  if (::close(fd) != 0 && written) why = os_error();
+  std::error_code ec;
+  if (why.empty()) {
+    fs::rename(tmp, path, ec);
+    if (!ec) return;
+    why = "cannot rename it into place: " + ec.message();
+  }
+  fs::remove(tmp, ec);
+  throw core::InputError(fmt::format("writing '{}' failed: {}", path.string(), why));
+}
+
+std::string config_hash(const std::string& toml_text) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a, 64 bits
+  for (const char ch : toml_text) {
+    h ^= static_cast<unsigned char>(ch);
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("fnv1a64:{:016x}", h);
+}
+
+void claim_out_dir(const fs::path& dir, bool force, const std::function<bool(const fs::path&, bool)>& ours,
+                   const std::string& hint) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(dir, ec);
+  if (fs::exists(st) && !fs::is_directory(fs::status(dir, ec))) {
+    throw core::InputError(fmt::format("output folder '{}': not a folder", dir.string()));
+  }
+  if (!fs::exists(st) || fs::is_empty(dir, ec)) {
+    fs::create_directories(dir, ec);
+    if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", dir.string(), ec.message()));
+    return;
+  }
+  if (!force) throw core::InputError(fmt::format("output folder '{}' already holds files: {}", dir.string(), hint));
+  // look through everything first: nothing is removed unless all of it is vrl's
+  std::vector<fs::path> files, folders, foreign;
+  fs::recursive_directory_iterator it(dir, ec), end;
+  for (; !ec && it != end; it.increment(ec)) {
+    const auto rel = it->path().lexically_relative(dir);
+    const bool folder = it->is_directory(ec) && !it->is_symlink(ec);
+    if (!ours(rel, folder)) {
+      foreign.push_back(rel);
+      if (folder) it.disable_recursion_pending();
+    } else {
+      (folder ? folders : files).push_back(it->path());
+    }
+  }
+  if (ec) throw core::InputError(fmt::format("output folder '{}': cannot list it: {}", dir.string(), ec.message()));
+  if (!foreign.empty()) {
+    std::string names;
+    for (std::size_t i = 0; i < foreign.size() && i < 5; ++i) names += (i ? ", " : "") + foreign[i].string();
+    if (foreign.size() > 5) names += fmt::format(" and {} more", foreign.size() - 5);
+    throw core::InputError(fmt::format(
+        "output folder '{}' holds files vrl does not write there ({}): --force removes only vrl's own "
+        "files, so nothing was removed; move them away or choose another folder", dir.string(), names));
+  }
+  for (const auto& f : files) {
+    if (!fs::remove(f, ec) && ec) {
+      throw core::InputError(fmt::format("--force: cannot remove '{}': {}", f.string(), ec.message()));
+    }
+  }
+  // deepest first: a folder is listed before what it holds
+  for (auto f = folders.rbegin(); f != folders.rend(); ++f) {
+    if (!fs::remove(*f, ec) && ec) {
+      throw core::InputError(fmt::format("--force: cannot remove '{}': {}", f->string(), ec.message()));
+    }
+  }
+}
+
+bool is_run_file(const fs::path& rel, bool is_folder) {
+  const auto parts = std::distance(rel.begin(), rel.end());
+  const std::string name = rel.filename().string();
+  if (parts == 2 && rel.begin()->string() == "logs") return !is_folder && rel.extension() == ".log";  // vrl up's node logs
+  if (parts != 1) return false;
+  if (is_folder) return name == "logs";
+  std::string base = name;
+  if (base.size() > 4 && base.ends_with(".tmp")) base.resize(base.size() - 4);
+  for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "trace.csv", "summary.json", "replay.csv",
+                        "replay_trials.csv", "events.log", "net.json", "timing.csv", ".vrl-write-test"}) {
+    if (base == f) return true;
+  }
+  return false;
+}
+
+void claim_run_dir(const std::string& dir, bool force) {
+  claim_out_dir(dir, force, is_run_file,
+                "a second run would mix its files with the first's; choose another --out, or pass "
+                "--force to replace the run in it");
+}
+
 RunSummary RunSummary::from_json(const nlohmann::json& j) {
   RunSummary s;
   s.reached = j.at("reached").get<bool>();
@@ -113,6 +253,7 @@ nlohmann::json RunSummary::to_json(const Config& c, const nlohmann::json& init) 
       {"stop_rule", fmt::format("{} consecutive successes of {} steps", c.run.successes_to_stop,
                                 c.run.success_steps)},
       {"init_model", init},
+      {"config_hash", config_hash(to_toml(c))},
       {"faults", faults},
       {"aborted", aborted.empty() ? nlohmann::json(nullptr) : nlohmann::json(aborted)},
       {"format", "vrl-summary/1"},
@@ -144,10 +285,16 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   }
   learning::ActorCritic learner(c.learner, std::move(initial));
 
-  write_atomically(dir / "config.toml", to_toml(c));
-  std::ofstream trials_csv(dir / "trials.csv", std::ios::trunc);
-  if (!trials_csv) throw core::InputError(fmt::format("cannot write '{}'", (dir / "trials.csv").string()));
-  trials_csv << "trial,steps,hold_s,units_critic,units_actor,success,end\n";
+  // an earlier run's summary goes first: from here on the folder's files are this run's, and
+  // until this run's summary is written last, nothing claims they are finished
+  {
+    std::error_code ec;
+    fs::remove(dir / "summary.json", ec);
+    if (ec) throw core::InputError(fmt::format("cannot remove the earlier '{}': {}", (dir / "summary.json").string(), ec.message()));
+  }
+  write_file_atomically(dir / "config.toml", to_toml(c));
+  RowFile trials_csv(dir / "trials.csv");
+  trials_csv.append("trial,steps,hold_s,units_critic,units_actor,success,end\n");
 
   // separate streams, so that changing the environment does not change exploration
   core::Rng master(static_cast<std::uint64_t>(c.run.seed));
@@ -157,6 +304,11 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   const double dt = env.control_dt_s();
   TraceRecorder trace(static_cast<std::size_t>(c.run.trace_seconds / dt + 0.5), options.control_observer);
   env.set_observer(&trace);
+  // a failed write ends the run by an exception: the environment must not keep the trace
+  struct Unobserve {
+    envs::Env& env;
+    ~Unobserve() { env.set_observer(nullptr); }
+  } unobserve{env};
 
   const auto provenance = [&](const RunSummary& s) {
     return nlohmann::json{{"env", c.run.env}, {"seed", c.run.seed}, {"trials", s.trials},
@@ -208,10 +360,9 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     rec.units_critic = rec.units_actor = learner.model().size();
     rec.success = !failed && !fault;
     rec.fault = fault;
-    trials_csv << fmt::format("{},{},{:.2f},{},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
-                              rec.units_critic, rec.units_actor, rec.success ? 1 : 0,
-                              fault ? "fault" : (failed ? "failure" : "success"));
-    trials_csv.flush();
+    trials_csv.append(fmt::format("{},{},{:.2f},{},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
+                                  rec.units_critic, rec.units_actor, rec.success ? 1 : 0,
+                                  fault ? "fault" : (failed ? "failure" : "success")));
 
     sum.trials = trial;
     sum.steps += steps;
@@ -238,11 +389,11 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     }
   }
 
+  trials_csv.close();
   learning::save_model(learner.model(), provenance(sum), (dir / "model.vrlm").string());
-  write_atomically(dir / "trace.csv", trace.csv());
+  write_file_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  write_atomically(dir / "summary.json", sum.to_json(c, init_record).dump(2) + "\n");
-  env.set_observer(nullptr);
+  write_file_atomically(dir / "summary.json", sum.to_json(c, init_record).dump(2) + "\n");
   return sum;
 }
 

@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -40,6 +42,8 @@ struct RunSummary {
   int faults = 0;           ///< void trials
   std::string aborted;      ///< why the run stopped early (e.g. persistent sensor faults)
   double wall_s = 0.0;      ///< the one field that is not reproducible
+  /// Also names the hash of c's config.toml ("config_hash"), so that the summary proves which
+  /// config it belongs to; "trials" is the number of rows trials.csv must hold.
   nlohmann::json to_json(const Config& c, const nlohmann::json& init) const;
   /// The inverse of to_json for the summary's own fields. Throws nlohmann::json::exception
   /// when one is missing or of the wrong type.
@@ -63,13 +67,40 @@ struct RunOptions {
   const std::atomic<bool>* stop = nullptr;            ///< set asynchronously to end the run
 };
 
+/// The hash that summary.json records of its run's config.toml text: "fnv1a64:" and 16 hex digits.
+std::string config_hash(const std::string& toml_text);
+
+/// Writes `text` to `path` whole or not at all (to path.tmp, then renamed over it). Throws
+/// core::InputError naming the file when a write, the close or the rename fails; the old file
+/// is then intact and no temporary is left.
+void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+/// Makes `dir` ready for a new run's files, so that two runs never mix in one folder. A folder
+/// that is absent or empty is used (and created). One that holds anything is refused, its
+/// message ending in `hint` (what the user may do instead), unless `force`: then the entries
+/// `ours(relative path, is_folder)` accepts are removed, folders only after what they hold. A
+/// folder holding anything `ours` does not accept is refused with nothing removed, naming
+/// those entries, since --force must never delete a user's files. Throws core::InputError.
+void claim_out_dir(const std::filesystem::path& dir, bool force,
+                   const std::function<bool(const std::filesystem::path&, bool)>& ours,
+                   const std::string& hint);
+
+/// Whether a learning run, `vrl up` or the live view's recorder writes `rel` into a run folder.
+bool is_run_file(const std::filesystem::path& rel, bool is_folder);
+
+/// claim_out_dir for vrl learn's --out (and --force).
+void claim_run_dir(const std::string& dir, bool force);
+
 /// The environment a config names. Throws core::InputError for one that cannot be built.
 std::unique_ptr<envs::Env> make_env(const Config& c);
 
 /// Runs the trials and writes, in out_dir: config.toml (the resolved config), trials.csv
 /// (one row per trial, flushed as it ends), model.vrlm (at checkpoints and the end),
-/// trace.csv (the first trace_seconds of the last trial) and summary.json.
-/// Throws core::InputError if out_dir cannot be written or the initial model is bad.
+/// trace.csv (the first trace_seconds of the last trial) and summary.json, last, once every
+/// other file is complete; a summary of an earlier run in out_dir is removed before anything
+/// else is written, so a folder with a summary always holds one finished run.
+/// Throws core::InputError if out_dir cannot be written (naming the file; every file written
+/// stays whole: trials.csv keeps its complete rows) or the initial model is bad.
 RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& options);
 
 }  // namespace vrl::experiment

@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "vrl/core/check.h"
@@ -35,12 +37,31 @@ Config small(int trials) {
   return c;
 }
 
-RunSummary run(const Config& c, const fs::path& dir, const std::string& init = "") {
+RunSummary run(const Config& c, const fs::path& dir, const std::string& init = "",
+               RunObserver* observer = nullptr) {
   auto env = make_env(c);
   RunOptions o;
   o.out_dir = dir.string();
   o.init_model = init;
+  o.observer = observer;
   return run_learning(c, *env, o);
+}
+
+// stands for a crash (a kill, a power cut) after `trial` trials: the run ends there
+struct CrashAt final : RunObserver {
+  explicit CrashAt(int t) : trial(t) {}
+  void on_trial(const TrialRecord& r, const RunSummary&) override {
+    if (r.trial == trial) throw std::runtime_error("crash");
+  }
+  int trial;
+};
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t at = 0;
+  for (std::size_t nl; (nl = text.find('\n', at)) != std::string::npos; at = nl + 1) out.push_back(text.substr(at, nl - at));
+  if (at < text.size()) out.push_back(text.substr(at) + " (no newline)");
+  return out;
 }
 
 TEST(Learn, WritesEveryFile) {
@@ -165,6 +186,75 @@ TEST(Learn, TraceHoldsTheFirstSecondsOfTheLastTrial) {
   const auto trace = slurp(dir / "trace.csv");
   EXPECT_THAT(trace, HasSubstr("t_s,x_command_m,x_measured_m,theta_deg\n0.02,"));
   EXPECT_LE(std::count(trace.begin(), trace.end(), '\n'), 1 + 25);
+  fs::remove_all(dir);
+}
+
+// a run that crashed in a folder where an earlier run had finished must not leave that run's
+// summary beside its own config and trials (vrl study --resume then reused it); and the
+// summary names its config's hash, so that the two prove they belong together
+TEST(Learn, ANewRunRemovesTheEarlierSummaryFirst) {
+  const auto dir = fresh_dir("stale");
+  run(small(3), dir);
+  const auto first = nlohmann::json::parse(slurp(dir / "summary.json"));
+  EXPECT_EQ(first["config_hash"], config_hash(slurp(dir / "config.toml")));
+  CrashAt crash(2);
+  EXPECT_THROW(run(small(6), dir, "", &crash), std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  EXPECT_EQ(lines(slurp(dir / "trials.csv")).size(), 3u);  // the header and the new run's 2 rows
+  fs::remove_all(dir);
+}
+
+// every write is checked: a full disk ends the run naming the file (it used to finish, exit 0
+// and write a summary of every trial over a trials.csv that had stopped growing)
+TEST(Learn, AFullDiskEndsTheRunNamingTheFile) {
+  const auto dir = fresh_dir("full");
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", dir / "trials.csv");
+  EXPECT_THAT([&] { run(small(5), dir); },
+              ::testing::ThrowsMessage<core::InputError>(
+                  ::testing::AllOf(HasSubstr((dir / "trials.csv").string()), HasSubstr("No space left"))));
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  fs::remove_all(dir);
+}
+
+TEST(Learn, AFullDiskLeavesNoHalfWrittenFile) {
+  const auto dir = fresh_dir("full_atomic");
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", dir / "summary.json.tmp");
+  EXPECT_THAT([&] { run(small(2), dir); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr((dir / "summary.json").string())));
+  EXPECT_FALSE(fs::exists(fs::symlink_status(dir / "summary.json.tmp")));
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  fs::remove_all(dir);
+}
+
+// one run per folder: a second run would mix with the first's files (an old replay.csv, an
+// old summary beside a new config); --force replaces a run, but never a user's other files
+TEST(Learn, AnOutputFolderHoldsOneRun) {
+  const auto dir = fresh_dir("claim");
+  claim_run_dir(dir.string(), false);  // absent: created
+  EXPECT_TRUE(fs::is_directory(dir));
+  claim_run_dir(dir.string(), false);  // empty: used
+  run(small(2), dir);
+  std::ofstream(dir / "replay.csv") << "old";
+  EXPECT_THAT([&] { claim_run_dir(dir.string(), false); },
+              ::testing::ThrowsMessage<core::InputError>(
+                  ::testing::AllOf(HasSubstr("already holds files"), HasSubstr("--force"))));
+  std::ofstream(dir / "notes.txt") << "mine";
+  fs::create_directories(dir / "plots");
+  EXPECT_THAT([&] { claim_run_dir(dir.string(), true); },
+              ::testing::ThrowsMessage<core::InputError>(
+                  ::testing::AllOf(HasSubstr("notes.txt"), HasSubstr("plots"), HasSubstr("nothing was removed"))));
+  EXPECT_TRUE(fs::exists(dir / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir / "replay.csv"));
+  fs::remove(dir / "notes.txt");
+  fs::remove(dir / "plots");
+  claim_run_dir(dir.string(), true);
+  EXPECT_TRUE(fs::is_directory(dir));
+  EXPECT_TRUE(fs::is_empty(dir));
+  std::ofstream(dir / "x") << "x";
+  EXPECT_THAT([&] { claim_run_dir((dir / "x").string(), true); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("not a folder")));
   fs::remove_all(dir);
 }
 
