@@ -7,25 +7,18 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <optional>
+#include <system_error>
 #include <thread>
 
 #include "vrl/core/check.h"
+#include "vrl/learning/model_file.h"
 
 namespace vrl::experiment {
 namespace fs = std::filesystem;
 namespace {
-
-void write_file(const fs::path& p, const std::string& text) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    if (!f) throw core::InputError(fmt::format("cannot write '{}'", tmp.string()));
-    f << text;
-  }
-  fs::rename(tmp, p);
-}
 
 double median(std::vector<double> v) {
   VRL_CHECK(!v.empty());
@@ -53,21 +46,47 @@ bool same_init(const std::string& recorded, const std::string& expected, const f
   return !rel.empty();
 }
 
-// the stage's earlier run, when its folder holds a finished one of this config and initial model
+// the number of complete rows after the header, or -1 when the header is not trials.csv's
+int trial_rows(const fs::path& csv) {
+  std::ifstream f(csv, std::ios::binary);
+  std::string line;
+  if (!std::getline(f, line) || line != "trial,steps,hold_s,units_critic,units_actor,success,end") return -1;
+  int rows = 0;
+  while (std::getline(f, line)) {
+    if (f.eof()) return -1;  // a last row without its newline was cut off
+    ++rows;
+  }
+  return rows;
+}
+
+// the stage's earlier run, when its folder holds a finished one of this config and initial
+// model whose files prove they belong together: the summary names its config.toml's hash and a
+// trial count that trials.csv and the model's provenance repeat (a run that crashed after an
+// earlier one had finished in the same folder must never pass for that earlier one)
 std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, const std::string& init,
                                        const fs::path& root) {
   std::error_code ec;
-  for (const char* f : {"summary.json", "config.toml", "model.vrlm"}) {
-    if (!fs::exists(dir / f, ec)) return std::nullopt;
+  for (const char* f : {"summary.json", "config.toml", "model.vrlm", "trials.csv"}) {
+    if (!fs::is_regular_file(dir / f, ec)) return std::nullopt;
   }
   nlohmann::json j;
   try {
     std::ifstream f(dir / "summary.json");
     j = nlohmann::json::parse(f);
+    std::ifstream t(dir / "config.toml", std::ios::binary);
+    const std::string toml((std::istreambuf_iterator<char>(t)), std::istreambuf_iterator<char>());
+    if (!j.contains("config_hash") || j.at("config_hash").get<std::string>() != config_hash(toml)) return std::nullopt;
     // compared as resolved, so that a setting added since keeps its default on both sides
     if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
     const auto s = RunSummary::from_json(j);
     if (s.interrupted) return std::nullopt;
+    if (trial_rows(dir / "trials.csv") != s.trials) return std::nullopt;
+    const auto model = learning::load_model((dir / "model.vrlm").string());
+    const auto& prov = model.header.at("provenance");
+    if (prov.at("trials").get<int>() != s.trials || prov.at("seed").get<std::int64_t>() != c.run.seed ||
+        prov.at("env").get<std::string>() != c.run.env) {
+      return std::nullopt;
+    }
     const auto& im = j.at("init_model");
     if (!same_init(im.is_object() ? im.at("path").get<std::string>() : "", init, root)) return std::nullopt;
     return s;
@@ -75,6 +94,39 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c, con
     // an unreadable or foreign folder is not reused: the stage runs again and replaces it
     return std::nullopt;
   }
+}
+
+// what a study writes under its folder, for --force: its own files and its stages' run folders
+bool is_study_file(const fs::path& rel, bool is_folder) {
+  std::vector<std::string> p;
+  for (const auto& part : rel) p.push_back(part.string());
+  std::string base = p.back();
+  if (!is_folder && base.size() > 4 && base.ends_with(".tmp")) base.resize(base.size() - 4);
+  const auto one_of = [](const std::string& x, std::initializer_list<const char*> names) {
+    return std::any_of(names.begin(), names.end(), [&](const char* n) { return x == n; });
+  };
+  if (p.size() == 1) {
+    if (is_folder) return one_of(base, {"runs", "figures"});
+    return one_of(base, {"config.toml", "table1.json", "table1.csv", "table1.md", "index.md"});
+  }
+  if (p[0] == "figures") {
+    const auto ext = fs::path(base).extension();
+    return p.size() == 2 && !is_folder && base.starts_with("fig") &&
+           (ext == ".gp" || ext == ".png" || ext == ".svg" || ext == ".log");
+  }
+  if (p[0] != "runs") return false;
+  if (!one_of(p[1], {"real_only", "sim_then_real", "virtual_then_real"})) return false;
+  if (p.size() == 2) return is_folder;
+  if (p[2].size() < 5 || !p[2].starts_with("seed") ||
+      !std::all_of(p[2].begin() + 4, p[2].end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    return false;
+  }
+  if (p.size() == 3) return is_folder;
+  if (!one_of(p[3], {"sim", "virtual", "real"})) return false;
+  if (p.size() == 4) return is_folder;
+  fs::path in_run;
+  for (std::size_t i = 4; i < p.size(); ++i) in_run /= p[i];
+  return is_run_file(in_run, is_folder);
 }
 
 bool have_gnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
@@ -85,7 +137,9 @@ std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
 void write_figures(const fs::path& root, const std::vector<Condition>& conds, int first_seed,
                    int seeds, std::vector<std::string>& made) {
   const fs::path fig = root / "figures";
-  fs::create_directories(fig);
+  std::error_code ec;
+  fs::create_directories(fig, ec);
+  if (ec) throw core::InputError(fmt::format("cannot create '{}': {}", fig.string(), ec.message()));
   const auto script = [&](const std::string& name, const std::string& body) {
     std::string gp;
     for (const char* term : {"pngcairo size 1000,620 font 'sans,11'", "svg size 1000,620 font 'sans,11'"}) {
@@ -94,7 +148,7 @@ void write_figures(const fs::path& root, const std::vector<Condition>& conds, in
       gp += fmt::format("set terminal {} noenhanced\nset output {}\n{}\nunset output\n", term,
                         quote(fig / (name + "." + ext)), body);
     }
-    write_file(fig / (name + ".gp"), "set datafile separator ','\n" + gp);
+    write_file_atomically(fig / (name + ".gp"), "set datafile separator ','\n" + gp);
     made.push_back(name);
   };
   const auto curves = [&](const std::string& stage_filter, bool real_stage) {
@@ -190,11 +244,23 @@ nlohmann::json make_table1(const std::vector<StageResult>& results, const Config
 
 nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   if (opt.seeds < 1) throw core::InputError(fmt::format("study: --seeds must be >= 1 (got {})", opt.seeds));
+  // every stage's config must be one that load_config reads back (run.seed >= 0)
+  if (opt.first_seed < 0 || opt.first_seed > std::numeric_limits<int>::max() - opt.seeds) {
+    throw core::InputError(fmt::format("study: --first-seed must be in [0, {}] (got {})",
+                                       std::numeric_limits<int>::max() - opt.seeds, opt.first_seed));
+  }
+  if (opt.jobs < 0) throw core::InputError(fmt::format("study: --jobs must be >= 0 (got {})", opt.jobs));
+  if (opt.resume && opt.force) throw core::InputError("study: --resume and --force exclude each other");
   const fs::path root = opt.out_dir;
+  if (!opt.resume) {
+    claim_out_dir(root, opt.force, is_study_file,
+                  "pass --resume to continue the study in it (its finished stages are reused), or "
+                  "--force to replace it");
+  }
   std::error_code ec;
   fs::create_directories(root, ec);
   if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", root.string(), ec.message()));
-  write_file(root / "config.toml", to_toml(base));
+  write_file_atomically(root / "config.toml", to_toml(base));
 
   // one chain of stages per (condition, seed); chains run in parallel
   struct Chain {
@@ -262,10 +328,24 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     }
   };
   const auto t_start = std::chrono::steady_clock::now();
-  const int jobs = opt.jobs > 0 ? opt.jobs : std::max(1u, std::thread::hardware_concurrency());
+  // more workers than chains would only wait
+  const int jobs = static_cast<int>(std::min<std::size_t>(
+      opt.jobs > 0 ? static_cast<std::size_t>(opt.jobs) : std::max(1u, std::thread::hardware_concurrency()),
+      chains.size()));
   std::vector<std::thread> pool;
-  for (int i = 0; i < jobs; ++i) pool.emplace_back(worker);
+  std::string no_thread;
+  for (int i = 0; i < jobs; ++i) {
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error& e) {
+      // the system gives no more threads: the ones started share the chains
+      no_thread = e.what();
+      break;
+    }
+  }
   for (auto& t : pool) t.join();
+  if (pool.empty()) throw core::InputError("study: cannot start a worker thread: " + no_thread);
+  const int workers = static_cast<int>(pool.size());
   if (!first_error.empty()) throw core::InputError("study: " + first_error);
   if (opt.stop != nullptr && opt.stop->load()) throw core::InputError("study: interrupted; finished runs are kept under " + (root / "runs").string() +
                            "; the same command with --resume continues from them");
@@ -287,9 +367,9 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
                            {"trials", r.summary.trials}, {"steps", r.summary.steps},
                            {"wall_s", r.summary.wall_s}, {"resumed", r.resumed}});
   }
-  table["time"] = {{"wall_s", study_wall_s}, {"jobs", jobs}, {"stage_wall_s_sum", stage_sum_s},
+  table["time"] = {{"wall_s", study_wall_s}, {"jobs", workers}, {"stage_wall_s_sum", stage_sum_s},
                    {"stages_resumed", resumed}, {"stages", stage_times}};
-  write_file(root / "table1.json", table.dump(2) + "\n");
+  write_file_atomically(root / "table1.json", table.dump(2) + "\n");
 
   // csv and markdown renderings of the same table
   std::string csv = "condition,seed,trials_real,reached,first_stage_trials\n";
@@ -301,7 +381,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     }
     csv += fmt::format("{},{},{},{},{}\n", r.condition, r.seed, r.summary.trials, r.summary.reached ? 1 : 0, pre);
   }
-  write_file(root / "table1.csv", csv);
+  write_file_atomically(root / "table1.csv", csv);
   std::string md = "| condition | trials on the real task, per seed | median | range | paper |\n|---|---|---|---|---|\n";
   for (const auto& row : table["conditions"]) {
     std::string per;
@@ -311,7 +391,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
                       row["median"].dump(), row["min"].dump(), row["max"].dump(), row["paper"].dump());
   }
-  write_file(root / "table1.md", md);
+  write_file_atomically(root / "table1.md", md);
 
   std::vector<std::string> figs;
   write_figures(root, table1_conditions(), opt.first_seed, opt.seeds, figs);
@@ -340,7 +420,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   page += fmt::format("## Time\n\nThis run of the study took {:.0f} s of wall time on {} worker threads{}. "
                       "The stages' own wall times sum to {:.0f} s. Per stage, in trials, control steps "
                       "(20 ms each) and seconds:\n\n| condition | seed | stage | trials | steps | wall [s] |\n|---|---|---|---|---|---|\n",
-                      study_wall_s, jobs,
+                      study_wall_s, workers,
                       resumed > 0 ? fmt::format(" ({} stages were taken from an earlier run)", resumed) : "",
                       stage_sum_s);
   for (const auto& r : results) {
@@ -350,7 +430,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   page += "\n";
   for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
   page += "## Settings\n\n```toml\n" + to_toml(base) + "```\n";
-  write_file(root / "index.md", page);
+  write_file_atomically(root / "index.md", page);
   return table;
 }
 

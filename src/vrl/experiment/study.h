@@ -43,6 +43,10 @@ struct StudyOptions {
   /// A study that crashed or was stopped then continues where it was, and a finished study
   /// grows by more seeds. Once a stage of a chain runs, the later stages run too.
   bool resume = false;
+  /// Without resume, out_dir must be absent or empty (two studies never mix in one folder);
+  /// with force, a folder that holds only a study's files is emptied first, and one holding
+  /// anything else is refused untouched (claim_out_dir).
+  bool force = false;
   // The hooks below may be empty. Each is called from the worker thread that runs the stage,
   // outside the step loop, so they may allocate; a stage's observers are then fed from that
   // thread only. Chains run in parallel, so hooks for different stages run at the same time.
@@ -60,7 +64,8 @@ struct StudyOptions {
 /// Runs every condition for every seed (in parallel, one chain per worker), then writes
 /// table1.{csv,md,json}, the learning curves and traces as CSV and (when gnuplot is present)
 /// PNG and SVG, and index.md with the table, the figures and the settings.
-/// Returns the table as written to table1.json.
+/// Returns the table as written to table1.json. Throws core::InputError for bad options, an
+/// output folder that holds files (see force), a stage that fails or a write that fails.
 nlohmann::json run_table1(const Config& base, const StudyOptions& options);
 
 /// Builds table1.json from finished stage results (exposed for tests).

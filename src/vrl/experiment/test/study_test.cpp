@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <map>
 #include <mutex>
 
@@ -123,6 +124,161 @@ TEST(Study, ResumeReusesFinishedStagesAndRunsTheRest) {
   resumed.clear();
   run_table1(c, o);
   for (const auto& [k, r] : resumed) EXPECT_FALSE(r) << k;
+  fs::remove_all(dir);
+}
+
+// stands for a crash (a kill, a power cut) of one stage after `trial` trials
+struct CrashAt final : RunObserver {
+  explicit CrashAt(int t) : trial(t) {}
+  void on_trial(const TrialRecord& r, const RunSummary&) override {
+    if (r.trial == trial) throw std::runtime_error("crash");
+  }
+  int trial;
+};
+
+Config tiny(int trials) {
+  Config c;
+  c.run.max_trials = trials;
+  c.run.trace_seconds = 1.0;
+  return c;
+}
+
+std::map<std::string, int> resumed_trials(const Config& c, StudyOptions o) {
+  std::mutex mu;
+  std::map<std::string, int> out;  // -1 when the stage ran
+  o.on_stage_end = [&](const StageResult& r) {
+    std::lock_guard<std::mutex> lock(mu);
+    out[r.condition + "/" + r.stage] = r.resumed ? r.summary.trials : -1;
+  };
+  run_table1(c, o);
+  return out;
+}
+
+// the case: a finished study with a cap of 3, then one with a cap of 6 whose stage
+// crashes after 2 trials (config.toml was the new one, summary.json still the old one), then
+// --resume again: the crashed stage must run again, not pass as finished with 3 trials
+TEST(Study, ResumeNeverTakesAnEarlierRunsSummaryForACrashedOne) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_crash_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 1;
+  run_table1(tiny(3), o);
+  o.resume = true;
+  CrashAt crash(2);
+  o.observer_for = [&](const std::string& cond, int, const std::string& stage) -> RunObserver* {
+    return cond == "sim_then_real" && stage == "sim" ? &crash : nullptr;
+  };
+  EXPECT_THROW(run_table1(tiny(6), o), core::InputError);
+  o.observer_for = nullptr;
+  const auto r = resumed_trials(tiny(6), o);
+  EXPECT_EQ(r.at("sim_then_real/sim"), -1);
+  EXPECT_EQ(r.at("sim_then_real/real"), -1);
+  fs::remove_all(dir);
+}
+
+// folders left by an older vrl (or copied by hand) whose files do not belong together: a
+// summary whose config hash is not its config.toml's, or a trials.csv shorter than the summary
+TEST(Study, ResumeChecksARunsFilesAgainstEachOther) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_proof_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 1;
+  run_table1(tiny(3), o);
+  o.resume = true;
+  // a config.toml of other settings beside the summary: what a crash left before the fix
+  const auto sim = dir / "runs/sim_then_real/seed1/sim";
+  {
+    Config other = tiny(6);
+    other.run.env = "sim";
+    std::ofstream(sim / "config.toml", std::ios::trunc) << to_toml(other);
+  }
+  // with the cap of 6 the sim stage's config matches its config.toml, not its summary
+  auto r = resumed_trials(tiny(6), o);
+  EXPECT_EQ(r.at("sim_then_real/sim"), -1);
+  fs::remove_all(dir);
+  // a trials.csv that lost its last row
+  o.resume = false;
+  run_table1(tiny(3), o);
+  o.resume = true;
+  const auto real = dir / "runs/real_only/seed1/real/trials.csv";
+  auto csv = slurp(real);
+  csv.erase(csv.rfind('\n', csv.size() - 2) + 1);
+  std::ofstream(real, std::ios::trunc) << csv;
+  r = resumed_trials(tiny(3), o);
+  EXPECT_EQ(r.at("real_only/real"), -1);
+  EXPECT_EQ(r.at("sim_then_real/sim"), 3);  // the untouched stages are still reused
+  fs::remove_all(dir);
+}
+
+// one study per folder: without --resume a folder with files is refused; --force empties a
+// study's folder, but refuses, removing nothing, when it holds anything a study does not write
+TEST(Study, AnOutputFolderHoldsOneStudy) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_claim_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 2;
+  run_table1(tiny(1), o);
+  EXPECT_THAT([&] { run_table1(tiny(1), o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("already holds files"), ::testing::HasSubstr("--resume"),
+                  ::testing::HasSubstr("--force"))));
+  std::ofstream(dir / "runs/real_only/seed1/real/notes.txt") << "mine";
+  o.force = true;
+  EXPECT_THAT([&] { run_table1(tiny(1), o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("runs/real_only/seed1/real/notes.txt"),
+                  ::testing::HasSubstr("nothing was removed"))));
+  EXPECT_TRUE(fs::exists(dir / "index.md"));
+  fs::remove(dir / "runs/real_only/seed1/real/notes.txt");
+  std::ofstream(dir / "index.md", std::ios::app) << "an old page";
+  run_table1(tiny(1), o);
+  EXPECT_THAT(slurp(dir / "index.md"), ::testing::Not(::testing::HasSubstr("an old page")));
+  fs::remove_all(dir);
+}
+
+// a full disk ends the study naming the file (index.md was left empty, and the study exited 0)
+TEST(Study, AFailedWriteEndsTheStudyNamingTheFile) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_full_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", dir / "index.md.tmp");
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 2;
+  o.resume = true;  // the folder is not empty
+  EXPECT_THAT([&] { run_table1(tiny(1), o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr((dir / "index.md").string())));
+  EXPECT_FALSE(fs::exists(dir / "index.md"));
+  fs::remove_all(dir);
+}
+
+// a stage's config must be one that reads back: run.seed >= 0
+TEST(Study, RejectsANegativeFirstSeed) {
+  StudyOptions o;
+  o.out_dir = "/tmp/unused";
+  o.first_seed = -5;
+  const Config c;
+  EXPECT_THAT([&] { run_table1(c, o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr("--first-seed must be in [0, ")));
+}
+
+// more workers than chains only wait; a huge --jobs used to end in an abort
+TEST(Study, MoreJobsThanChainsRunsWithOnePerChain) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_jobs_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  StudyOptions o;
+  o.out_dir = dir.string();
+  o.seeds = 1;
+  o.jobs = 100000;
+  const auto table = run_table1(tiny(1), o);
+  EXPECT_EQ(table["time"]["jobs"], 3);
   fs::remove_all(dir);
 }
 
