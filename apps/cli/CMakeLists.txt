@@ -23,5 +23,21 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.up_view_realtime COMMAND ${expect} "--view-speed 2 cannot apply with net.clock = \"realtime\"" $<TARGET_FILE:vrl> up --view --view-speed 2 --set net.clock=\"realtime\" --out ${out}/j)
   add_test(NAME cli.node_view_watchdog COMMAND ${expect} "--view-speed 0.01 would leave 2 s between set points, too close to the robot's watchdog \\(net.watchdog_s = 0.5 s\\): use 0 \\(unpaced\\) or at least 0.08" $<TARGET_FILE:vrl> node learner --env virtual --view --view-speed 0.01 --out ${out}/k)
   set_tests_properties(cli.up_view_needs_out cli.up_view_realtime cli.node_view_watchdog PROPERTIES TIMEOUT 30)
+  # numbers are checked, never replaced: a cap of 0, a negative seed, one past int64
+  add_test(NAME cli.max_trials_zero COMMAND ${expect} --rc 2 "--max-trials: must be in \\[1, 2147483647\\] \\(got 0\\)" $<TARGET_FILE:vrl> learn --max-trials 0 --out ${out}/l)
+  add_test(NAME cli.seed_negative COMMAND ${expect} --rc 2 "--seed: must be in \\[0, 9223372036854775807\\] \\(got -1\\)" $<TARGET_FILE:vrl> learn --seed -1 --out ${out}/m)
+  add_test(NAME cli.seed_past_int64 COMMAND ${expect} --rc 2 "--seed: must be in .* \\(got 9223372036854775808\\)" $<TARGET_FILE:vrl> learn --seed 9223372036854775808 --out ${out}/n)
+  add_test(NAME cli.study_max_trials_negative COMMAND ${expect} --rc 2 "--max-trials: must be in \\[1, " $<TARGET_FILE:vrl> study table1 --max-trials -3 --out ${out}/o)
+  add_test(NAME cli.first_seed_negative COMMAND ${expect} --rc 2 "--first-seed: must be in \\[0, " $<TARGET_FILE:vrl> study table1 --first-seed -5 --out ${out}/p)
+  add_test(NAME cli.jobs_huge COMMAND ${expect} --rc 2 "--jobs: must be in \\[0, 1024\\] \\(got 100000\\)" $<TARGET_FILE:vrl> study table1 --jobs 100000 --out ${out}/q)
+  # CLI11's own errors are bad usage too: exit 2, as for every other bad input
+  add_test(NAME cli.unknown_option COMMAND ${expect} --rc 2 "--bogus" $<TARGET_FILE:vrl> learn --bogus --out ${out}/r)
+  # an initial model that is no regular file is named as such before it is opened or read
+  add_test(NAME cli.init_folder COMMAND ${expect} --rc 2 "model file '/tmp': is a folder, not a model file" $<TARGET_FILE:vrl> learn --init /tmp --out ${out}/s)
+  add_test(NAME cli.init_device COMMAND ${expect} --rc 2 "model file '/dev/zero': not a regular file" $<TARGET_FILE:vrl> learn --init /dev/zero --out ${out}/t)
+  # a run folder's files: one run per folder, checked writes, keys never overwritten
+  foreach(_case learn_out_reuse learn_disk_full study_out_reuse study_disk_full keygen)
+    add_test(NAME cli.run_files.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run_files.sh ${_case} $<TARGET_FILE:vrl>)
+  endforeach()
   add_test(NAME cli.bad_set COMMAND ${expect} "--set 'oops': expected key=value" $<TARGET_FILE:vrl> learn --set oops --out ${out}/g)
 endif()

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,6 +12,7 @@
 #include "commands.h"
 #include "view_flags.h"
 #include "progress.h"
+#include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
 #include "vrl/viewer/run_view.h"
@@ -26,6 +29,7 @@ struct LearnArgs {
   int max_trials = 0;
   std::string init;
   bool quiet = false;
+  bool force = false;
   viewer::ViewFlags view;
 };
 
@@ -33,10 +37,21 @@ int run_learn(const LearnArgs& a) {
   viewer::check_view_flags(a.view);  // before anything is built
   std::vector<std::string> overrides = a.sets;
   if (!a.env.empty()) overrides.push_back("run.env=\"" + a.env + "\"");
+  // -1 and 0 mean "not given": the options' checks refuse them as values
   if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto config = experiment::load_config(a.config, overrides);
   auto env = experiment::make_env(config);
+  if (a.force && !a.init.empty()) {
+    // --force empties --out before the run reads its initial model
+    const auto init = std::filesystem::weakly_canonical(a.init).parent_path();
+    if (init == std::filesystem::weakly_canonical(a.out)) {
+      throw core::InputError(fmt::format("--init '{}' is in --out '{}', which --force would empty first; "
+                                         "copy the model elsewhere or choose another --out", a.init, a.out));
+    }
+  }
+  // before the recorder or the run writes anything into it: one run per folder
+  experiment::claim_run_dir(a.out, a.force);
   ProgressLine progress(fmt::format("[{} seed {}] ", config.run.env, config.run.seed),
                         config.run.max_trials);
   experiment::RunOptions opt;
@@ -61,14 +76,19 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   auto args = std::make_shared<LearnArgs>();
   auto* cmd = app.add_subcommand("learn", "learn on one environment until the stop rule or the trial cap");
   cmd->add_option("--env", args->env, "sim | virtual | real (default: the config's run.env)");
-  cmd->add_option("--seed", args->seed, "random seed (default: the config's run.seed)");
+  cmd->add_option("--seed", args->seed, "random seed (default: the config's run.seed)")
+      ->check(integer_in(0, std::numeric_limits<std::int64_t>::max()));
   cmd->add_option("--config", args->config, "TOML config file (default: built-in paper settings)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--set", args->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--out", args->out, "output folder")->required();
-  cmd->add_option("--max-trials", args->max_trials, "trial cap");
+  cmd->add_option("--max-trials", args->max_trials, "trial cap")
+      ->check(integer_in(1, std::numeric_limits<int>::max()));
   cmd->add_option("--init", args->init, "continue from this model file (a run folder's model.vrlm)");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
+  cmd->add_flag("--force", args->force,
+                "replace the run in a non-empty --out: removes the files a run writes there first, "
+                "and refuses, removing nothing, if the folder holds any other file");
   add_view_flags(cmd, args->view, "", "serve a live view of the run (prints 'view: URL')",
                  "with --view, times real time (default 1; 0: unpaced)");
   cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -14,6 +15,7 @@
 
 #include "commands.h"
 #include "view_flags.h"
+#include "vrl/core/check.h"
 #include "vrl/experiment/study.h"
 #include "vrl/viewer/study_view.h"
 
@@ -96,6 +98,7 @@ struct StudyArgs {
   int max_trials = 0;
   bool quiet = false;
   bool resume = false;
+  bool force = false;
   viewer::ViewFlags view = [] {
     viewer::ViewFlags f;
     f.speed = 0.0;  // a study is unpaced while viewed unless asked: paced, an hour becomes days
@@ -115,6 +118,7 @@ int run_study(const StudyArgs& a) {
   opt.jobs = a.jobs;
   opt.stop = &g_stop;
   opt.resume = a.resume;
+  opt.force = a.force;
   if (!a.quiet) {
     opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
       return progress.observer_for(c, s, st);
@@ -125,7 +129,16 @@ int run_study(const StudyArgs& a) {
   };
   // the live view, built only with --view, after the progress line so both get every event
   viewer::StudyView view(a.view, base, opt);
-  const auto table = experiment::run_table1(base, opt);
+  nlohmann::json table;
+  try {
+    table = experiment::run_table1(base, opt);
+  } catch (const core::InputError& e) {
+    if (!g_stop.load()) throw;
+    // Ctrl-C: the stages ended after their current trial, as vrl learn's run does
+    progress.finish();
+    std::fprintf(stderr, "vrl: %s\n", e.what());
+    return 130;
+  }
   progress.finish();
   if (progress.resumed_count() > 0) {
     std::printf("%d stages were finished in an earlier run and reused (--resume)\n", progress.resumed_count());
@@ -148,17 +161,24 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   study->require_subcommand(1);
   auto* t1 = study->add_subcommand("table1", "Table 1: real only, sim then real, virtual then real");
   t1->add_option("--seeds", a->seeds, "number of seeds (default 3, as the paper)")->check(CLI::Range(1, 1000));
-  t1->add_option("--first-seed", a->first_seed, "first seed");
+  // every stage's seed, first_seed + seeds - 1, must fit the config's run.seed (>= 0) and an int
+  t1->add_option("--first-seed", a->first_seed, "first seed")
+      ->check(integer_in(0, std::numeric_limits<int>::max() - 1000));
   t1->add_option("--out", a->out, "output folder (default runs/table1)");
   t1->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
   t1->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
-  t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)");
-  t1->add_option("--max-trials", a->max_trials, "trial cap per stage");
+  t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)")->check(integer_in(0, 1024));
+  t1->add_option("--max-trials", a->max_trials, "trial cap per stage")
+      ->check(integer_in(1, std::numeric_limits<int>::max()));
   t1->add_flag("--quiet", a->quiet, "no progress line");
   t1->add_flag("--resume", a->resume,
                "reuse every stage whose folder under --out holds a finished run of the same settings "
                "and initial model (after a crash or Ctrl-C, or to add seeds to a finished study); "
                "an unfinished stage starts again from its first trial");
+  t1->add_flag("--force", a->force,
+               "replace the study in a non-empty --out: removes the files a study writes there first, "
+               "and refuses, removing nothing, if the folder holds any other file")
+      ->excludes("--resume");
   add_view_flags(t1, a->view, "",
                  "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
                  "a chain's stages side by side",

@@ -4,6 +4,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <vector>
 
 #include "commands.h"
@@ -30,16 +31,35 @@ int main(int argc, char** argv) {
   vrl::cli::add_keygen_command(app, commands);
   vrl::cli::add_view_command(app, commands);
 
-  CLI11_PARSE(app, argc, argv);
+  // exit codes are documented in README.md, "Exit codes"
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // bad usage, reported and counted as any other bad input
+    std::fprintf(stderr, "vrl: error: %s (see vrl --help)\n", e.what());
+    return 2;
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
     for (const auto& c : commands) {
-      if (c.app->parsed()) return c.run();
+      if (!c.app->parsed()) continue;
+      const int rc = c.run();
+      // what the command printed is checked too (stdout on a full disk)
+      if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+        std::fprintf(stderr, "vrl: error: writing the standard output failed\n");
+        return rc == 0 ? 2 : rc;
+      }
+      return rc;
     }
   } catch (const vrl::core::InputError& e) {
     std::fprintf(stderr, "vrl: error: %s\n", e.what());
     return 2;
+  } catch (const std::exception& e) {
+    // not one of vrl's checks (a failed system call, no memory): still a message, not an abort
+    std::fprintf(stderr, "vrl: error: %s\n", e.what());
+    return 1;
   }
   return 0;
 }

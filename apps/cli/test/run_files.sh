@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# run_files.sh CASE VRL: a run folder's files from the outside, through the vrl command: one run
+# per folder, write failures (a file size limit stands for a full disk), keys never overwritten.
+set -u
+case_=$1 vrl=$2
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/vrl-run-files-XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+# run CMD..., keeping its exit code in rc and its stderr in err
+run() { err=$("$@" 2>&1 >/dev/null); rc=$?; }
+# CMD... under a file size limit of $1 KiB; SIGXFSZ ignored, so that writes past it fail (EFBIG)
+limited() { local kb=$1; shift; bash -c 'ulimit -f "$0"; trap "" XFSZ; exec "$@"' "$kb" "$@"; }
+# every line of a trials.csv is a whole row and the file ends with a newline
+whole_rows() {
+  [ -z "$(tail -c 1 "$1")" ] || fail "$1 ends inside a row: $(tail -c 40 "$1")"
+  awk -F, 'NF != 7 { bad = 1; print "bad row " NR ": " $0 } END { exit bad }' "$1" || fail "$1 has a broken row"
+}
+
+case $case_ in
+learn_out_reuse)
+  d=$tmp/run
+  run "$vrl" learn --max-trials 2 --quiet --out "$d"; [ $rc -eq 0 ] || fail "first run: $rc $err"
+  run "$vrl" learn --max-trials 2 --quiet --out "$d"
+  [ $rc -eq 2 ] || fail "a second run into the folder: exit $rc"
+  grep -q "output folder '$d' already holds files.*--force" <<<"$err" || fail "message: $err"
+  echo mine >"$d/notes.txt"
+  run "$vrl" learn --max-trials 2 --quiet --force --out "$d"
+  [ $rc -eq 2 ] || fail "--force beside a user's file: exit $rc"
+  grep -q "notes.txt.*nothing was removed" <<<"$err" || fail "message: $err"
+  [ -f "$d/notes.txt" ] && [ -f "$d/summary.json" ] || fail "--force removed something it refused"
+  rm "$d/notes.txt"
+  run "$vrl" learn --max-trials 3 --quiet --force --out "$d"; [ $rc -eq 0 ] || fail "--force: $rc $err"
+  grep -q '"trials": 3' "$d/summary.json" || fail "--force did not replace the run"
+  run "$vrl" learn --max-trials 1 --quiet --force --init "$d/model.vrlm" --out "$d"
+  [ $rc -eq 2 ] && grep -q "is in --out" <<<"$err" || fail "--init inside a forced --out: $rc $err"
+  ;;
+learn_disk_full)
+  d=$tmp/run
+  mkdir -p "$d"
+  run limited 8 "$vrl" learn --max-trials 3000 --quiet --out "$d"
+  [ $rc -eq 2 ] || fail "expected exit 2 when a write fails, got $rc: $err"
+  grep -qE "vrl: error: writing '$d/[a-z.]+' failed: File too large" <<<"$err" || fail "message: $err"
+  whole_rows "$d/trials.csv"
+  [ ! -e "$d/summary.json" ] || fail "a summary of a run that did not end: $(cat "$d/summary.json")"
+  ;;
+study_out_reuse)
+  d=$tmp/study
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"; [ $rc -eq 0 ] || fail "first: $rc $err"
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"
+  [ $rc -eq 2 ] && grep -q "already holds files: pass --resume .* or --force" <<<"$err" || fail "reuse: $rc $err"
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --resume --out "$d"; [ $rc -eq 0 ] || fail "--resume: $rc $err"
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --force --out "$d"; [ $rc -eq 0 ] || fail "--force: $rc $err"
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --force --resume --out "$d"
+  [ $rc -eq 2 ] || fail "--force with --resume: $rc $err"
+  ;;
+study_disk_full)
+  # index.md, which holds the settings (config.toml, 2.3 KB) and the tables, is the largest file
+  # vrl itself writes in a one-trial study: it fails, and the study says so
+  d=$tmp/study
+  run limited 3 "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"
+  [ $rc -eq 2 ] || fail "expected exit 2 when a write fails, got $rc: $err"
+  grep -qE "writing '$d/index.md' failed: File too large" <<<"$err" || fail "message: $err"
+  [ ! -e "$d/index.md" ] || fail "an index.md of $(stat -c %s "$d/index.md") bytes"
+  ;;
+keygen)
+  run "$vrl" keygen robot --dir "$tmp/keys"; [ $rc -eq 0 ] || fail "keygen: $rc $err"
+  [ "$(stat -c %a "$tmp/keys/robot.key")" = 600 ] || fail "robot.key mode $(stat -c %a "$tmp/keys/robot.key")"
+  before=$(cat "$tmp/keys/robot.key" "$tmp/keys/robot.pub")
+  run "$vrl" keygen robot --dir "$tmp/keys"
+  [ $rc -eq 2 ] && grep -q "robot.key' exists already" <<<"$err" || fail "a second keygen: $rc $err"
+  [ "$(cat "$tmp/keys/robot.key" "$tmp/keys/robot.pub")" = "$before" ] || fail "a key was overwritten"
+  run limited 0 "$vrl" keygen arm --dir "$tmp/keys"
+  [ $rc -eq 2 ] && grep -q "writing key file '$tmp/keys/arm.key' failed" <<<"$err" || fail "full disk: $rc $err"
+  [ ! -e "$tmp/keys/arm.key" ] && [ ! -e "$tmp/keys/arm.pub" ] || fail "keygen left a key behind on a failed write"
+  ;;
+*) fail "unknown case $case_" ;;
+esac
+echo "ok: $case_"
