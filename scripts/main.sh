@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Sets up, builds, and runs the main job: the paper's Table 1 study with its defaults, then the
 # same study on near-ideal stand-ins (configs/near-ideal.toml), the comparison that
-# docs/results.md rests on. Arguments go to both studies: --seeds 5, or --resume to continue
-# after a crash or Ctrl-C from the stages already finished.
+# docs/results.md rests on. Arguments go to both studies: --seeds 5, --resume to continue
+# after a crash or Ctrl-C from the stages already finished (or to run it again reusing them),
+# or --force to start over. Without either, a study whose folder already holds files refuses
+# to run and says so (README.md, "Exit codes").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh

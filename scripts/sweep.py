@@ -38,7 +38,8 @@ def main():
         for s in range(a.first_seed, a.first_seed + a.seeds):
             out = os.path.join(a.out, g["label"], f"seed{s}")
             cmd = [a.vrl, "learn", "--env", a.env, "--seed", str(s), "--out", out,
-                   "--max-trials", str(a.max_trials), "--quiet"]
+                   "--max-trials", str(a.max_trials), "--quiet",
+                   "--force"]  # a sweep's folders are its own: a new sweep replaces the last
             if g["config"]: cmd += ["--config", g["config"]]
             if a.init: cmd += ["--init", a.init.format(seed=s)]
             for kv in g["sets"]: cmd += ["--set", kv]
