@@ -261,12 +261,16 @@ TEST(Study, AFailedWriteEndsTheStudyNamingTheFile) {
 
 // a stage's config must be one that reads back: run.seed >= 0
 TEST(Study, RejectsANegativeFirstSeed) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_seed_" + std::to_string(getpid()));
+  fs::remove_all(dir);
   StudyOptions o;
-  o.out_dir = "/tmp/unused";
+  o.out_dir = dir.string();
+  o.seeds = 1;
   o.first_seed = -5;
-  const Config c;
-  EXPECT_THAT([&] { run_table1(c, o); },
+  EXPECT_THAT([&] { run_table1(tiny(1), o); },
               ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr("--first-seed must be in [0, ")));
+  EXPECT_FALSE(fs::exists(dir));
+  fs::remove_all(dir);
 }
 
 // more workers than chains only wait; a huge --jobs used to end in an abort
