@@ -267,6 +267,34 @@ TEST(Learn, AFullDiskLeavesNoHalfWrittenFile) {
   fs::remove_all(dir);
 }
 
+// the stop-now path ends in the same checked writes: a full disk names the file and leaves
+// neither a temporary nor a summary
+TEST(Learn, StopNowOnAFullDiskLeavesNoHalfWrittenFile) {
+  struct StopNow final : RunObserver {
+    std::atomic<bool> stop{false};
+    void on_decision(int trial, const envs::Observation&, const learning::Decision&) override {
+      if (trial == 2) stop = true;
+    }
+    void on_trial(const TrialRecord&, const RunSummary&) override {}
+  } obs;
+  const auto dir = fresh_dir("stop_full");
+  fs::create_directories(dir);
+  fs::create_symlink("/dev/full", dir / "trace.csv.tmp");
+  auto c = small(10);
+  auto env = make_env(c);
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.observer = &obs;
+  o.stop = &obs.stop;
+  o.stop_now = &obs.stop;  // the same flag: the first sign of a stop ends the trial at once
+  EXPECT_THAT([&] { run_learning(c, *env, o); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr((dir / "trace.csv").string())));
+  EXPECT_FALSE(fs::exists(fs::symlink_status(dir / "trace.csv.tmp")));
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  EXPECT_EQ(lines(slurp(dir / "trials.csv")).size(), 2u);  // the header and trial 1; trial 2 is void
+  fs::remove_all(dir);
+}
+
 // one run per folder: a second run would mix with the first's files (an old replay.csv, an
 // old summary beside a new config); --force replaces a run, but never a user's other files
 TEST(Learn, AnOutputFolderHoldsOneRun) {
