@@ -30,13 +30,6 @@ fs::path stage_csv(const fs::path& root, const std::string& cond, int seed, cons
   return root / "runs" / cond / fmt::format("seed{}", seed) / stage / file;
 }
 
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream f(p, std::ios::trunc);
-  if (!f) throw core::InputError(fmt::format("cannot write '{}'", p.string()));
-  f << text;
-  if (!f.flush()) throw core::InputError(fmt::format("failed writing '{}'", p.string()));
-}
-
 // one line per seed, each its own colour, over a linear trial axis as in the paper
 std::string seed_curves(const fs::path& root, const std::string& cond, const std::string& stage, int first_seed,
                         int seeds) {
@@ -88,7 +81,7 @@ std::vector<std::string> write_study_figures(const fs::path& root, const std::ve
       gp += fmt::format("set terminal {} size 1000,{} font 'sans,11' noenhanced\nset output {}\n{}\nunset output\n",
                         term, height, gnuplot_quote((fig / (name + "." + ext)).string()), body);
     }
-    write_text(fig / (name + ".gp"), gp);
+    write_file_atomically(fig / (name + ".gp"), gp);
     made.push_back(name);
   };
   // hold times from 0 up to the longest one held: a short run is not squashed under 600 s
