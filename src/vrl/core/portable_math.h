@@ -23,7 +23,8 @@ inline double portable_exp(double x) {
   constexpr double kUnderflow = -708.39;  // e^x < 2^-1022 below this
   constexpr double kOverflow = 709.78;    // e^x > DBL_MAX above this
 
-  const double xc = x < kUnderflow ? kUnderflow : (x > kOverflow ? kOverflow : x);
+  double xc = x < kUnderflow ? kUnderflow : x;
+  xc = xc > kOverflow ? kOverflow : xc;
   const double kd = xc * kLog2e + kShift;
   const double n = kd - kShift;
   const double r = (xc - n * kLn2Hi) - n * kLn2Lo;
@@ -42,14 +43,14 @@ inline double portable_exp(double x) {
   p = p * r + 0.5;
   p = p * r + 1.0;
   p = p * r + 1.0;
-  // 2^n from the integer in kd's low bits: n lies in [-1022, 1024] after the clamp
-  const std::int64_t ni = static_cast<std::int64_t>(std::bit_cast<std::uint64_t>(kd) & 0xFFFFFFFFFFFFFull) -
-                          static_cast<std::int64_t>(0x8000000000000ull);
-  // n = 1024 is split as 2 * 2^1023 so that the scale stays a normal number
-  const std::int64_t n1 = ni > 1023 ? 1023 : ni;
-  const double scale = std::bit_cast<double>(static_cast<std::uint64_t>(n1 + 1023) << 52);
-  double y = p * scale;
-  y = ni > 1023 ? y * 2.0 : y;
+  // 2^n from the integer in kd's low bits, n in [-1022, 1024] after the clamp, as two factors
+  // 2^n1 * 2^n2 with n1, n2 in [-511, 512] (the first product is exact). Only 64-bit adds and
+  // logical shifts, which every x86-64 vector unit has, so the loop vectorises at baseline ISA.
+  const std::uint64_t m = (std::bit_cast<std::uint64_t>(kd) & 0xFFFFFFFFFFFFFull) - 0x8000000000000ull + 1024u;
+  const std::uint64_t h = m >> 1;
+  const double s1 = std::bit_cast<double>((h - 512u + 1023u) << 52);
+  const double s2 = std::bit_cast<double>((m - h - 512u + 1023u) << 52);
+  double y = (p * s1) * s2;
   y = x < kUnderflow ? 0.0 : y;
   y = x > kOverflow ? std::numeric_limits<double>::infinity() : y;
   return x != x ? x : y;

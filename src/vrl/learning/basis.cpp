@@ -38,12 +38,20 @@ GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
   const double z0 = mu_[0] * s[0], z1 = mu_[1] * s[1], z2 = mu_[2] * s[2], z3 = mu_[3] * s[3];
   // log-activations, then exponentiate relative to the largest one; every sum in a fixed order
   // and an exp of vrl's own, so the bits do not depend on the ISA (core/portable_math.h)
-  double top = -std::numeric_limits<double>::infinity();
   for (int k = 0; k < K; ++k) {
     const double d0 = c0[k] - z0, d1 = c1[k] - z1, d2 = c2[k] - z2, d3 = c3[k] - z3;
     b[k] = -0.5 * (((d0 * d0 + d1 * d1) + d2 * d2) + d3 * d3);
-    top = b[k] > top ? b[k] : top;
   }
+  // the largest, over eight lanes (a maximum does not depend on the order)
+  double lane[8];
+  for (double& l : lane) l = -std::numeric_limits<double>::infinity();
+  int i = 0;
+  for (; i + 8 <= K; i += 8) {
+    for (int j = 0; j < 8; ++j) lane[j] = b[i + j] > lane[j] ? b[i + j] : lane[j];
+  }
+  for (; i < K; ++i) lane[0] = b[i] > lane[0] ? b[i] : lane[0];
+  double top = lane[0];
+  for (int j = 1; j < 8; ++j) top = lane[j] > top ? lane[j] : top;
   VRL_CHECK(std::isfinite(top));
   for (int k = 0; k < K; ++k) b[k] = core::portable_exp(b[k] - top);
   const double sum = core::portable_sum(b, K);  // >= 1: the largest term is exp(0)
