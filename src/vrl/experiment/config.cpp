@@ -34,6 +34,30 @@ void validate(const Config& c) {
   envs::validate(c.hardware, c.timing);
 }
 
+envs::HardwareParams calibrated_hardware() {
+  envs::HardwareParams hw;
+  // a stiff PA10 joint servo seen at the hand (30 Hz, no delay beyond the physics step)
+  hw.arm.servo.bandwidth_hz = 30.0;
+  hw.arm.servo.command_delay_s = 0.0;
+  // an OPTOTRAK with two markers at 1 kHz: its frame-to-frame noise (precision), not its
+  // 0.1 mm accuracy, reaches the estimator; 16 frames keep the line fit's span at 15 ms
+  hw.tracker.rate_hz = 1000.0;
+  hw.tracker.latency_s = 0.0;
+  hw.tracker.noise_std_m = 1e-5;
+  hw.tracker.dropout_prob = 0.0;
+  hw.pendulum_estimator.window_frames = 16;
+  // the real pole is a uniform rod, L = 1.38 m and m = 0.21 kg: its equivalent pendulum
+  // 2L/3 = 0.92 m is 2 % longer than eq. (1)'s 0.9 m. Inertia about the centre m L^2 / 12;
+  // hinge viscosity alpha1 = 0.01 per 20 ms for the rod's inertia about the hinge, m L^2 / 3;
+  // a ball bearing's friction. Rounded as written in configs/paper.toml.
+  hw.arm.pole.length_m = 0.69;
+  hw.arm.pole.mass_kg = 0.21;
+  hw.arm.pole.rod_inertia_kgm2 = 0.033327;
+  hw.arm.pole.hinge_damping_Nms = 0.066654;
+  hw.arm.pole.hinge_friction_Nm = 1e-4;
+  return hw;
+}
+
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
   toml::table table;
   std::string source = "defaults";

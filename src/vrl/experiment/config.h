@@ -50,13 +50,18 @@ struct NetParams {
   int max_message_bytes = 65536;        ///< larger messages are rejected and counted
 };
 
+/// The stand-in world a run gets by default: the one calibrated to the paper's Table 1
+/// (docs/results.md, "The calibrated default world"). The hardware libraries' own defaults
+/// (envs::HardwareParams{}) are the laggier world of configs/laggy.toml.
+envs::HardwareParams calibrated_hardware();
+
 struct Config {
   RunParams run;
   RewardParams reward;
   learning::LearnerParams learner;
   envs::TaskParams task;
   envs::TimingParams timing;
-  envs::HardwareParams hardware;
+  envs::HardwareParams hardware = calibrated_hardware();
   NetParams net;
 };
 

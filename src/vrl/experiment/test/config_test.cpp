@@ -32,24 +32,29 @@ TEST(Config, FastConfigLoads) {
   EXPECT_NO_THROW(load_config(VRL_SOURCE_DIR "/configs/fast.toml", {}));
 }
 
-// near-ideal.toml changes the arm's servo and the tracker only: the learner is the paper's
+// the other worlds change the stand-ins only: the learner and the task are the defaults
 TEST(Config, NearIdealConfigChangesOnlyTheHardware) {
   const auto c = load_config(VRL_SOURCE_DIR "/configs/near-ideal.toml", {});
   EXPECT_EQ(c.hardware.arm.servo.bandwidth_hz, 30.0);
   EXPECT_EQ(c.hardware.arm.servo.command_delay_s, 0.0);
   EXPECT_EQ(c.hardware.tracker.rate_hz, 1000.0);
-  EXPECT_EQ(c.hardware.tracker.latency_s, 0.0);
   EXPECT_EQ(c.hardware.tracker.noise_std_m, 0.0);
-  EXPECT_EQ(c.hardware.tracker.dropout_prob, 0.0);
+  EXPECT_EQ(c.hardware.arm.pole.rod_inertia_kgm2, 0.0);  // eq. (1)'s point mass
   auto back = c;
   const Config defaults;
-  back.hardware.arm.servo.bandwidth_hz = defaults.hardware.arm.servo.bandwidth_hz;
-  back.hardware.arm.servo.command_delay_s = defaults.hardware.arm.servo.command_delay_s;
-  back.hardware.tracker.rate_hz = defaults.hardware.tracker.rate_hz;
-  back.hardware.tracker.latency_s = defaults.hardware.tracker.latency_s;
-  back.hardware.tracker.noise_std_m = defaults.hardware.tracker.noise_std_m;
-  back.hardware.tracker.dropout_prob = defaults.hardware.tracker.dropout_prob;
+  back.hardware = defaults.hardware;
   EXPECT_EQ(to_toml(back), to_toml(defaults));
+}
+
+// configs/laggy.toml pins the world of vrl's first sessions: the hardware libraries' own
+// defaults, so that it stays the same while the calibrated default moves
+TEST(Config, LaggyConfigIsTheLibrariesDefaultHardware) {
+  const auto c = load_config(VRL_SOURCE_DIR "/configs/laggy.toml", {});
+  Config expect;
+  expect.hardware = envs::HardwareParams{};
+  EXPECT_EQ(to_toml(c), to_toml(expect));
+  EXPECT_EQ(c.hardware.arm.servo.bandwidth_hz, 6.0);
+  EXPECT_EQ(c.hardware.tracker.latency_s, 0.01);
 }
 
 TEST(Config, RoundTripsThroughItsOwnToml) {
