@@ -27,7 +27,7 @@ struct StudyArgs {
   std::string config;
   std::vector<std::string> sets;
   std::string out = "runs/table1";
-  int seeds = 3;
+  int seeds = 5;
   int first_seed = 1;
   int jobs = 0;
   int max_trials = 0;
@@ -89,7 +89,7 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   auto* study = app.add_subcommand("study", "run one of the paper's studies");
   study->require_subcommand(1);
   auto* t1 = study->add_subcommand("table1", "Table 1: real only, sim then real, virtual then real");
-  t1->add_option("--seeds", a->seeds, "number of seeds (default 3, as the paper)")->check(CLI::Range(1, 1000));
+  t1->add_option("--seeds", a->seeds, "number of seeds (default 5; the paper ran 3)")->check(CLI::Range(1, 1000));
   // every stage's seed, first_seed + seeds - 1, must fit the config's run.seed (>= 0) and an int
   t1->add_option("--first-seed", a->first_seed, "first seed")
       ->check(integer_in(0, std::numeric_limits<int>::max() - 1000));

@@ -34,7 +34,7 @@ struct StageResult {
 
 struct StudyOptions {
   std::string out_dir;
-  int seeds = 3;
+  int seeds = 5;
   int first_seed = 1;
   int jobs = 0;  ///< parallel runs; 0 = one per core
   const std::atomic<bool>* stop = nullptr;
