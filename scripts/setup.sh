@@ -6,7 +6,8 @@ pkgs=(build-essential cmake ninja-build pkg-config ccache
   libmujoco-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
   python3 python3-zmq python3-protobuf chromium
-  clang libclang-rt-14-dev)
+  clang libclang-rt-14-dev
+  slurm-wlm munge)
 # node for the view's page and browser tests: Debian's, unless a node is already there
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs npm)
 missing=()

@@ -1,5 +1,5 @@
 add_executable(vrl main.cpp progress.cpp stop.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
-  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp)
+  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp)
 target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
@@ -23,6 +23,16 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.up_view_realtime COMMAND ${expect} "--view-speed 2 cannot apply with net.clock = \"realtime\"" $<TARGET_FILE:vrl> up --view --view-speed 2 --set net.clock=\"realtime\" --out ${out}/j)
   add_test(NAME cli.node_view_watchdog COMMAND ${expect} "--view-speed 0.01 would leave 2 s between set points, too close to the robot's watchdog \\(net.watchdog_s = 0.5 s\\): use 0 \\(unpaced\\) or at least 0.08" $<TARGET_FILE:vrl> node learner --env virtual --view --view-speed 0.01 --out ${out}/k)
   set_tests_properties(cli.up_view_needs_out cli.up_view_realtime cli.node_view_watchdog PROPERTIES TIMEOUT 30)
+  add_test(NAME cli.version COMMAND sh -c "$<TARGET_FILE:vrl> --version | grep -E '^vrl [0-9]+\\.[0-9]+\\.[0-9]+.*-ffp-contract=off'")
+  add_test(NAME cli.sweep_bad_cell COMMAND ${expect} "sweep: cell 'learner.lambda=2': config: learner.lambda must be in \\[0, 1\\] \\(got 2\\)" $<TARGET_FILE:vrl> sweep --set learner.lambda=0.5,2 --out ${out}/l)
+  add_test(NAME cli.sweep_bad_stage COMMAND ${expect} "sweep: stage 'moon' is not one of sim, virtual, real" $<TARGET_FILE:vrl> sweep --chain sim,moon --out ${out}/m)
+  add_test(NAME cli.task_bad_plan COMMAND ${expect} "task: the plan '.*unknown_key.toml' is not a vrl plan" $<TARGET_FILE:vrl> task --plan ${data}/unknown_key.toml --index 0)
+  # --engine slurm against stand-ins for sbatch and squeue, then against a real one-node cluster
+  # (scripts/slurm-local.sh; skipped without root or Slurm)
+  add_test(NAME cli.slurm_engine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh fake $<TARGET_FILE:vrl>)
+  add_test(NAME cli.slurm_cluster COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh cluster $<TARGET_FILE:vrl>)
+  set_tests_properties(cli.slurm_engine cli.slurm_cluster PROPERTIES TIMEOUT 300)
+  set_tests_properties(cli.slurm_cluster PROPERTIES SKIP_RETURN_CODE 77)
   # the command on a terminal: line widths, Ctrl-C, warnings (test/terminal_test.py); Debian's python3
   foreach(_case progress study sigint sigterm init)
     add_test(NAME cli.terminal.${_case} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/terminal_test.py ${_case} $<TARGET_FILE:vrl>)

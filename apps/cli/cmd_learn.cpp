@@ -64,6 +64,7 @@ int run_learn(const LearnArgs& a) {
   opt.observer = &progress;
   opt.stop = &g_stop;
   opt.stop_now = &g_stop_now;
+  opt.command_line = g_command_line;
   // the live view and recording, built only when asked for
   viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
   const auto s = experiment::run_learning(config, *env, opt);

@@ -135,6 +135,7 @@ int run_learner(const NodeArgs& a) {
     opt.init_model = a.init;
     opt.observer = &status;
     opt.stop = &g_stop;
+    opt.command_line = g_command_line;
     // the live view (prints "view: URL", which vrl up passes on), built only with --view and
     // before connecting, so that an address in use is reported before any node is touched
     viewer::RunView view(view_flags, c, a.out, c.timing.control_dt_s, opt,

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "engine_flags.h"
 #include "progress.h"
 #include "view_flags.h"
 #include "vrl/core/check.h"
@@ -34,6 +35,7 @@ struct StudyArgs {
   bool quiet = false;
   bool resume = false;
   bool force = false;
+  EngineFlags engine;
   viewer::ViewFlags view = [] {
     viewer::ViewFlags f;
     f.speed = 0.0;  // a study is unpaced while viewed unless asked: paced, an hour becomes days
@@ -55,6 +57,9 @@ int run_study(const StudyArgs& a) {
   opt.stop_now = &g_stop_now;
   opt.resume = a.resume;
   opt.force = a.force;
+  opt.command_line = g_command_line;
+  apply_engine_flags(a.engine, opt.engine, opt.slurm);
+  opt.on_message = [&](const std::string& m) { progress.message(m); };
   // quiet, the observers still say what a pending stop waits for
   opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
     return progress.observer_for(c, s, st);
@@ -96,7 +101,7 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   t1->add_option("--out", a->out, "output folder (default runs/table1)");
   t1->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
   t1->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
-  t1->add_option("--jobs", a->jobs, "parallel runs (default: one per core)")->check(integer_in(0, 1024));
+  t1->add_option("--jobs", a->jobs, "parallel chains with --engine local (default: the CPUs this process may use)")->check(integer_in(0, 1024));
   t1->add_option("--max-trials", a->max_trials, "trial cap per stage")
       ->check(integer_in(1, std::numeric_limits<int>::max()));
   t1->add_flag("--quiet", a->quiet, "no progress line");
@@ -108,6 +113,7 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
                "replace the study in a non-empty --out: removes the files a study writes there first, "
                "and refuses, removing nothing, if the folder holds any other file")
       ->excludes("--resume");
+  add_engine_flags(t1, a->engine);
   add_view_flags(t1, a->view, "",
                  "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "
                  "a chain's stages side by side",

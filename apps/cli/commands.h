@@ -14,6 +14,9 @@
 
 namespace vrl::cli {
 
+/// This process's command line, shell-quoted (recorded in every result's provenance).
+extern std::string g_command_line;
+
 struct Command {
   CLI::App* app = nullptr;
   std::function<int()> run;
@@ -44,5 +47,7 @@ void add_node_command(CLI::App& app, std::vector<Command>& out);
 void add_up_command(CLI::App& app, std::vector<Command>& out);
 void add_keygen_command(CLI::App& app, std::vector<Command>& out);
 void add_view_command(CLI::App& app, std::vector<Command>& out);
+void add_sweep_command(CLI::App& app, std::vector<Command>& out);
+void add_task_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

@@ -8,11 +8,19 @@
 
 #include "commands.h"
 #include "stop.h"
+#include "vrl/core/build_info.h"
 #include "vrl/core/check.h"
+#include "vrl/experiment/provenance.h"
+
+namespace vrl::cli {
+std::string g_command_line;
+}  // namespace vrl::cli
 
 int main(int argc, char** argv) {
   CLI::App app{"vrl: robot task learning by reinforcement learning in virtual space"};
+  app.set_version_flag("--version", std::string("vrl ") + vrl::core::version() + " (" + vrl::core::build_flags() + ")");
   app.require_subcommand(1);
+  vrl::cli::g_command_line = vrl::experiment::command_line_text(argc, argv);
   std::vector<vrl::cli::Command> commands;
   // one line per command file
   vrl::cli::add_learn_command(app, commands);
@@ -22,6 +30,8 @@ int main(int argc, char** argv) {
   vrl::cli::add_up_command(app, commands);
   vrl::cli::add_keygen_command(app, commands);
   vrl::cli::add_view_command(app, commands);
+  vrl::cli::add_sweep_command(app, commands);
+  vrl::cli::add_task_command(app, commands);
 
   // exit codes are documented in README.md, "Exit codes"
   try {

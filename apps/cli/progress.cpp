@@ -95,8 +95,8 @@ void ProgressLine::finish() {
 
 // ---------------------------------------------------------------------------------------
 
-StudyProgress::StudyProgress(int total_stages, bool quiet)
-    : total_(total_stages), quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+StudyProgress::StudyProgress(int total_stages, bool quiet, std::string label)
+    : total_(total_stages), quiet_(quiet), label_(std::move(label)), tty_(isatty(STDERR_FILENO) != 0) {}
 
 experiment::RunObserver* StudyProgress::observer_for(const std::string& cond, int seed, const std::string& stage) {
   std::lock_guard<std::mutex> lock(mu_);
@@ -141,7 +141,7 @@ void StudyProgress::draw(bool force) {
   const std::string eta = done_ >= total_ ? "done"
                           : ran > 0       ? "ETA ~" + duration_text(elapsed / ran * (total_ - done_))
                                           : "ETA --";
-  std::vector<std::string> parts = {fmt::format("[study] {} of {} stages done, {}", done_, total_, eta)};
+  std::vector<std::string> parts = {fmt::format("[{}] {} of {} stages done, {}", label_, done_, total_, eta)};
   for (const auto& [k, v] : running_) parts.push_back(fmt::format("{} t{} best {:.0f}s", k, v.first, v.second));
   if (tty_) {
     std::fprintf(stderr, "\r\033[K%s", fit_line(parts, terminal_columns(STDERR_FILENO)).c_str());
@@ -151,6 +151,14 @@ void StudyProgress::draw(bool force) {
     for (const auto& p : parts) line += (line.empty() ? "" : " | ") + p;
     std::fprintf(stderr, "%s\n", line.c_str());
   }
+  std::fflush(stderr);
+}
+
+void StudyProgress::message(const std::string& text) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (open_) std::fprintf(stderr, "\r\033[K");
+  open_ = false;
+  std::fprintf(stderr, "%s\n", text.c_str());
   std::fflush(stderr);
 }
 

@@ -47,7 +47,9 @@ class ProgressLine final : public experiment::RunObserver {
 /// stage's trial, fitted to the terminal.
 class StudyProgress {
  public:
-  StudyProgress(int total_stages, bool quiet);
+  StudyProgress(int total_stages, bool quiet, std::string label = "study");
+  /// A line of its own (the engine's: a Slurm job's id, ...), printed even when quiet.
+  void message(const std::string& text);
   experiment::RunObserver* observer_for(const std::string& cond, int seed, const std::string& stage);
   /// Every stage's end, run or taken from an earlier run (StudyOptions::on_stage_end).
   void stage_end(const experiment::StageResult& r);
@@ -70,6 +72,7 @@ class StudyProgress {
 
   int total_;
   bool quiet_;
+  std::string label_;
   bool tty_;
   std::mutex mu_;
   std::deque<Obs> observers_;

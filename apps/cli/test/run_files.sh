@@ -54,13 +54,15 @@ study_out_reuse)
   [ $rc -eq 2 ] || fail "--force with --resume: $rc $err"
   ;;
 study_disk_full)
-  # index.md, which holds the settings (config.toml, 2.3 KB) and the tables, is the largest file
-  # vrl itself writes in a one-trial study: it fails, and the study says so
+  # table1.json, which holds every stage's times and the provenance (2.6 KB), is the largest
+  # file vrl itself writes in a one-trial study (config.toml: 1.9 KB): it fails, and the study
+  # says so
   d=$tmp/study
-  run limited 3 "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"
+  run limited 2 "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"
   [ $rc -eq 2 ] || fail "expected exit 2 when a write fails, got $rc: $err"
-  grep -qE "writing '$d/index.md' failed: File too large" <<<"$err" || fail "message: $err"
-  [ ! -e "$d/index.md" ] || fail "an index.md of $(stat -c %s "$d/index.md") bytes"
+  grep -qE "writing '$d/table1.json' failed: File too large" <<<"$err" || fail "message: $err"
+  [ ! -e "$d/table1.json" ] || fail "a table1.json of $(stat -c %s "$d/table1.json") bytes"
+  [ ! -e "$d/index.md" ] || fail "an index.md written after the table failed"
   ;;
 keygen)
   run "$vrl" keygen robot --dir "$tmp/keys"; [ $rc -eq 0 ] || fail "keygen: $rc $err"

@@ -1,7 +1,17 @@
-add_library(vrl_core units.cpp config.cpp)
+# the version, regenerated at every build from git describe (cmake/version.cmake)
+set(VRL_BUILD_INFO_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
+add_custom_target(vrl_build_info_gen
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${VRL_BUILD_INFO_CPP}
+          -DPROJECT_VERSION=${PROJECT_VERSION} "-DBUILD_FLAGS=${VRL_BUILD_FLAGS}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${VRL_BUILD_INFO_CPP}
+  COMMENT "vrl version from git describe" VERBATIM)
+
+add_library(vrl_core units.cpp config.cpp cpus.cpp ${VRL_BUILD_INFO_CPP})
 add_library(vrl::core ALIAS vrl_core)
+add_dependencies(vrl_core vrl_build_info_gen)
 target_include_directories(vrl_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(vrl_core PUBLIC tomlplusplus::tomlplusplus fmt::fmt Eigen3::Eigen)
 
 vrl_test(core_test test/rng_test.cpp test/config_test.cpp test/units_test.cpp test/portable_math_test.cpp
-         LIBS vrl::core)
+         test/cpus_test.cpp LIBS vrl::core)

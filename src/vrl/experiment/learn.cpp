@@ -16,6 +16,7 @@
 
 #include "vrl/core/check.h"
 #include "vrl/core/units.h"
+#include "vrl/experiment/provenance.h"
 #include "vrl/learning/model_file.h"
 
 namespace vrl::experiment {
@@ -426,7 +427,9 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   learning::save_model(voided ? before_trial : learner.model(), provenance(sum), (dir / "model.vrlm").string());
   write_file_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  write_file_atomically(dir / "summary.json", sum.to_json(c, init_record).dump(2) + "\n");
+  auto summary = sum.to_json(c, init_record);
+  summary["provenance"] = provenance_json(options.command_line);
+  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   return sum;
 }
 

@@ -73,6 +73,8 @@ struct RunOptions {
   /// nothing of it is written or kept (trials.csv, model.vrlm and trace.csv are the last whole
   /// trial's) and every file is written whole.
   const std::atomic<bool>* stop_now = nullptr;
+  /// The command that started the run, recorded in summary.json's provenance (may be empty).
+  std::string command_line;
 };
 
 /// The hash that summary.json records of its run's config.toml text: "fnv1a64:" and 16 hex digits.

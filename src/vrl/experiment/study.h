@@ -11,6 +11,7 @@
 
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
+#include "vrl/experiment/runner.h"
 
 namespace vrl::experiment {
 
@@ -24,19 +25,15 @@ struct Condition {
 /// The three conditions of the paper's Table 1.
 std::vector<Condition> table1_conditions();
 
-/// One stage's result, as the table needs it.
-struct StageResult {
-  std::string condition, stage, dir;
-  int seed = 0;
-  RunSummary summary;
-  bool resumed = false;  ///< taken from a finished run in its folder (StudyOptions::resume)
-};
-
 struct StudyOptions {
   std::string out_dir;
   int seeds = 5;
   int first_seed = 1;
-  int jobs = 0;  ///< parallel runs; 0 = one per core
+  int jobs = 0;  ///< local engine: parallel chains; 0 = the CPUs this process may use
+  Engine engine = Engine::local;
+  SlurmOptions slurm;                     ///< for Engine::slurm
+  std::string command_line;               ///< recorded in table1.json, index.md and every summary.json
+  std::function<void(const std::string&)> on_message;  ///< the engine's lines for the user
   const std::atomic<bool>* stop = nullptr;
   const std::atomic<bool>* stop_now = nullptr;  ///< RunOptions::stop_now for every stage
   /// Reuse a stage whose folder already holds a finished run (summary.json, not interrupted)

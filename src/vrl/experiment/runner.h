@@ -1,0 +1,101 @@
+#pragma once
+// The one runner behind `vrl study` and `vrl sweep`: chains of learning stages, one per setting
+// and seed, run by an engine — worker threads in this process, or a Slurm job array whose tasks
+// run `vrl task` on the cluster's nodes into the same folder. Both engines write the same files,
+// so a study started on one continues on the other with --resume.
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vrl/envs/env.h"
+#include "vrl/experiment/config.h"
+#include "vrl/experiment/learn.h"
+
+namespace vrl::experiment {
+
+/// One chain for one seed: the stages run in order, each continuing from the last model, in
+/// root/runs/NAME/seedN/STAGE.
+struct Chain {
+  std::string name;                 ///< a condition of Table 1 or a sweep's cell
+  Config config;                    ///< every stage's settings but run.env and run.seed
+  std::vector<std::string> stages;  ///< environments: sim, virtual, real
+  int seed = 0;
+};
+
+/// One stage's result, as the tables need it.
+struct StageResult {
+  std::string condition, stage, dir;  ///< condition: the chain's name
+  int seed = 0;
+  RunSummary summary;
+  bool resumed = false;  ///< taken from a finished run in its folder (RunnerOptions::resume)
+};
+
+enum class Engine { local, slurm };
+
+/// "local" or "slurm"; throws core::InputError naming the value otherwise.
+Engine parse_engine(const std::string& name);
+
+/// How --engine slurm submits and watches its job array.
+struct SlurmOptions {
+  std::string sbatch = "sbatch";  ///< programs, looked up on PATH
+  std::string squeue = "squeue";
+  std::string scancel = "scancel";
+  std::vector<std::string>
+      sbatch_args;          ///< given to sbatch as they are (--partition=..., --time=...)
+  std::string vrl_program;  ///< the vrl each task runs; empty = this process's own binary
+  double poll_s = 2.0;      ///< how often the folder and squeue are looked at
+};
+
+struct RunnerOptions {
+  std::string out_dir;
+  Engine engine = Engine::local;
+  int jobs = 0;  ///< local: parallel chains; 0 = the CPUs this process may use (core::usable_cpus)
+  SlurmOptions slurm;
+  const std::atomic<bool>* stop = nullptr;
+  const std::atomic<bool>* stop_now = nullptr;  ///< RunOptions::stop_now for every stage
+  /// Reuse a stage whose folder already holds a finished run of the same resolved config and
+  /// initial model. Once a stage of a chain runs, the later stages run too.
+  bool resume = false;
+  std::string command_line;  ///< recorded in every stage's summary.json
+  // Hooks, each may be empty; called from the thread that runs the stage (local) or the
+  // waiting thread (slurm), outside the step loop. Chains run in parallel.
+  std::function<RunObserver*(const std::string& chain, int seed, const std::string& stage)>
+      observer_for;
+  std::function<envs::ControlObserver*(const std::string& chain, int seed,
+                                       const std::string& stage)>
+      control_observer_for;
+  /// A stage has ended (run, or taken from its folder).
+  std::function<void(const StageResult&)> on_stage_end;
+  /// A line for the user (slurm: the job's id, failed tasks).
+  std::function<void(const std::string&)> on_message;
+};
+
+struct RunnerResult {
+  std::vector<StageResult> results;  ///< every stage of every chain, sorted by (chain, seed, stage)
+  int workers = 0;                   ///< local: threads; slurm: array tasks submitted
+  std::string engine;
+};
+
+/// Runs every chain. Throws core::InputError when a stage fails (naming its chain and seed;
+/// with slurm, every failed task and its log), when stopped (finished stages are kept for
+/// --resume), or for bad options.
+RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& options);
+
+/// The stage's folder under a study or sweep's root.
+std::string stage_dir(const std::string& root, const std::string& chain, int seed,
+                      const std::string& stage);
+
+/// Whether `rel` (under a study or sweep root) is a file or folder the runner writes for chains
+/// named one of `names`: runs/NAME/seedN/STAGE/<run files> and slurm/<submission>/...
+bool is_runner_file(const std::filesystem::path& rel, bool is_folder,
+                    const std::vector<std::string>& names);
+
+/// What a Slurm task runs (`vrl task --plan FILE --index I`): chain I of the plan that
+/// --engine slurm wrote, resumed from its folder, then its exit status into the plan's
+/// status folder. Returns the exit status.
+int run_plan_task(const std::string& plan_path, int index, const std::atomic<bool>* stop,
+                  const std::atomic<bool>* stop_now, const std::string& command_line);
+
+}  // namespace vrl::experiment

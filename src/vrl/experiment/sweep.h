@@ -1,0 +1,65 @@
+#pragma once
+// A sweep: a grid of settings x seeds x a chain of stages, run by the same runner as the
+// paper's study, with a table of trials per cell (CSV, JSON, Markdown) and a figure.
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "vrl/experiment/runner.h"
+
+namespace vrl::experiment {
+
+/// One swept setting and its values, as --set takes them (TOML values as text).
+struct SweepAxis {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+/// One cell: a name (its folder under runs/) and its settings, key=value.
+struct SweepCell {
+  std::string name;
+  std::vector<std::string> sets;
+};
+
+struct SweepSpec {
+  std::vector<std::string> sets;  ///< key=value for every cell, before the cell's own
+  std::vector<SweepAxis> axes;    ///< the grid: every combination is a cell, the first axis slowest
+  std::vector<SweepCell> cells;   ///< cells named one by one, after the grid's
+};
+
+/// Adds one --set argument: "key=v1,v2,..." with two or more values is an axis of the grid,
+/// "key=v" a setting of every cell. Throws core::InputError for text without '=' or an
+/// empty value.
+void add_sweep_set(SweepSpec& spec, const std::string& argument);
+
+/// Reads a sweep file (TOML): `set = ["key=value", ...]`, a `[grid]` table of key = [values]
+/// (its keys in file order), and `[[cell]]` tables with `name` and `set`. Throws
+/// core::InputError naming the file and the problem.
+void read_sweep_file(const std::string& path, SweepSpec& spec);
+
+/// The cells to run: every combination of the axes, then the named cells; one cell "base"
+/// when there are neither. A grid cell's name is its settings, "key=value_key=value", with
+/// characters other than letters, digits and ._+-= replaced by '_'.
+std::vector<SweepCell> sweep_cells(const SweepSpec& spec);
+
+struct SweepOptions {
+  std::string out_dir = "runs/sweep";
+  std::string config_path;                    ///< a TOML file, or empty for the defaults
+  std::vector<std::string> stages = {"sim"};  ///< the chain each cell runs for each seed
+  int seeds = 5;
+  int first_seed = 1;
+  bool resume = false;
+  bool force = false;
+  RunnerOptions runner;  ///< engine, jobs, stop, hooks; its out_dir and resume are set from here
+};
+
+/// Runs every cell for every seed and writes sweep.{json,csv,md}, figures/sweep.{gp,png,svg}
+/// (when the grid has an axis) and index.md. Every cell's config is read and validated before
+/// anything runs. Returns sweep.json's content. Throws core::InputError.
+nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& options);
+
+}  // namespace vrl::experiment
