@@ -17,8 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "view_flags.h"
 #include "net_view.h"
+#include "view_flags.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
@@ -44,6 +44,9 @@ struct NodeArgs {
   int max_trials = 0;
   std::string out;
   std::string init;
+  bool force = false;
+  bool out_claimed =
+      false;  // vrl up claimed --out for this learner, and writes the nodes' logs there
   viewer::ViewFlags view;
 };
 
@@ -72,7 +75,8 @@ int run_server(const NodeArgs& a, net::pb::Role role) {
   const int offset = net::port_offset(role);
   const int port = a.port >= 0 ? a.port : (c.net.base_port == 0 ? 0 : c.net.base_port + offset);
   // refused client keys go to the event log (and so to --log), throttled
-  net::Server server(ctx, c.net.bind_host, port, net::ServerSecurity{a.key, a.allow, log.security_log()},
+  net::Server server(ctx, c.net.bind_host, port,
+                     net::ServerSecurity{a.key, a.allow, log.security_log()},
                      static_cast<std::size_t>(c.net.max_message_bytes));
   log.log(fmt::format("listening on {}{}", server.endpoint(), server.curve() ? " (CURVE)" : ""));
   announce(fmt::format("ready {} {}", a.role, server.endpoint()));
@@ -82,9 +86,11 @@ int run_server(const NodeArgs& a, net::pb::Role role) {
   const auto st = net::serve(server, *node, log, o);
   // the process ends: the safe state first
   node->stop("the node is shutting down");
-  log.log(fmt::format("exit: {} requests, {} refused, {} frames rejected ({} malformed, {} oversized), {} clients refused",
-                      st.requests, st.refused, st.rejects.total() + st.bad_frames, st.rejects.malformed,
-                      st.rejects.oversized, server.refused_clients()));
+  log.log(
+      fmt::format("exit: {} requests, {} refused, {} frames rejected ({} malformed, {} oversized), "
+                  "{} clients refused",
+                  st.requests, st.refused, st.rejects.total() + st.bad_frames, st.rejects.malformed,
+                  st.rejects.oversized, server.refused_clients()));
   return 0;
 }
 
@@ -104,25 +110,31 @@ class LearnerStatus final : public experiment::RunObserver {
 int run_learner(const NodeArgs& a) {
   auto c = node_config(a);
   if (c.run.env != "virtual" && c.run.env != "real") {
-    throw core::InputError("vrl node learner: only the virtual and real environments run across processes (run.env is \"" +
-                           c.run.env + "\"); pass --env virtual or --env real");
+    throw core::InputError(
+        "vrl node learner: only the virtual and real environments run across processes (run.env is "
+        "\"" +
+        c.run.env + "\"); pass --env virtual or --env real");
   }
   if (a.out.empty()) throw core::InputError("vrl node learner: --out is required");
   const auto view_flags = networked_view_flags(a.view, c);
-  std::filesystem::create_directories(a.out);
+  // one run per folder, as vrl learn
+  if (!a.out_claimed) experiment::claim_run_dir(a.out, a.force);
   net::EventLog log("learner");
   log.open((std::filesystem::path(a.out) / "events.log").string());
   // by default the nodes listen on this host at base + their offset
   const auto at = [&](const std::string& ep, net::pb::Role role) {
-    return !ep.empty() ? ep : fmt::format("tcp://127.0.0.1:{}", c.net.base_port + net::port_offset(role));
+    return !ep.empty()
+               ? ep
+               : fmt::format("tcp://127.0.0.1:{}", c.net.base_port + net::port_offset(role));
   };
   net::RemoteOptions ro;
-  ro.endpoints = {at(a.robot, net::pb::ROBOT), at(a.device, net::pb::DEVICE), at(a.virt, net::pb::VIRTUAL),
-                  at(a.tracker, net::pb::TRACKER)};
+  ro.endpoints = {at(a.robot, net::pb::ROBOT), at(a.device, net::pb::DEVICE),
+                  at(a.virt, net::pb::VIRTUAL), at(a.tracker, net::pb::TRACKER)};
   ro.security = {a.key, a.server_key};
-  ro.stop = &g_stop;
+  // the first Ctrl-C ends the run after its trial (run_learning); the second stops the links at
+  // once
+  ro.stop = &g_stop_now;
   ro.log = &log;
-  ro.timing_csv = (std::filesystem::path(a.out) / "timing.csv").string();
   announce("state learner connecting");
   experiment::RunSummary s;
   nlohmann::json links = nlohmann::json::array();
@@ -135,21 +147,29 @@ int run_learner(const NodeArgs& a) {
     opt.init_model = a.init;
     opt.observer = &status;
     opt.stop = &g_stop;
+    opt.stop_now = &g_stop_now;
     opt.command_line = g_command_line;
     // the live view (prints "view: URL", which vrl up passes on), built only with --view and
     // before connecting, so that an address in use is reported before any node is touched
     viewer::RunView view(view_flags, c, a.out, c.timing.control_dt_s, opt,
-                         fmt::format("vrl node learner --env {} --seed {}, {} clock  ({})", c.run.env, c.run.seed,
-                                     c.net.clock, a.out));
+                         fmt::format("vrl node learner --env {} --seed {}, {} clock  ({})",
+                                     c.run.env, c.run.seed, c.net.clock, a.out));
     net::RemoteEnv env(c, ro);
     s = experiment::run_learning(c, env, opt);
     if (env.gave_up()) gave_up = env.fault();
     for (const auto& l : env.link_stats()) {
-      links.push_back({{"role", l.role}, {"requests", l.requests}, {"timeouts", l.timeouts},
-                       {"rejected_replies", l.rejected_replies}, {"sessions", l.sessions},
-                       {"rejected_frames", l.rejected_frames}, {"rejected_readings", l.rejected_readings}});
+      links.push_back({{"role", l.role},
+                       {"requests", l.requests},
+                       {"timeouts", l.timeouts},
+                       {"rejected_replies", l.rejected_replies},
+                       {"sessions", l.sessions},
+                       {"rejected_frames", l.rejected_frames},
+                       {"rejected_readings", l.rejected_readings}});
     }
     if (c.net.clock == "realtime") {
+      // every control period's timing, as CSV
+      experiment::write_file_atomically(std::filesystem::path(a.out) / "timing.csv",
+                                        env.timing().csv());
       std::vector<double> late, cycle, lat;
       for (const auto& r : env.timing().records()) {
         late.push_back(r.wake_late_s);
@@ -157,40 +177,54 @@ int run_learner(const NodeArgs& a) {
         lat.push_back(r.latency_s);
       }
       const auto js = [](const net::Spread& sp) {
-        return nlohmann::json{{"median_us", sp.median * 1e6}, {"p99_us", sp.p99 * 1e6}, {"max_us", sp.max * 1e6}};
+        return nlohmann::json{
+            {"median_us", sp.median * 1e6}, {"p99_us", sp.p99 * 1e6}, {"max_us", sp.max * 1e6}};
       };
-      timing = {{"periods", env.timing().periods()}, {"overruns", env.timing().overruns()},
-                {"jitter", js(net::spread(late))}, {"cycle", js(net::spread(cycle))},
+      timing = {{"periods", env.timing().periods()},
+                {"overruns", env.timing().overruns()},
+                {"jitter", js(net::spread(late))},
+                {"cycle", js(net::spread(cycle))},
                 {"sensor_to_command", js(net::spread(lat))}};
     }
   }
-  const nlohmann::json net_summary = {{"clock", c.net.clock}, {"links", links}, {"timing", timing},
-                                      {"events", log.count()},
-                                      {"ended_by_lost_node", gave_up.empty() ? nlohmann::json(nullptr) : nlohmann::json(gave_up)}};
-  std::ofstream(std::filesystem::path(a.out) / "net.json") << net_summary.dump(2) << "\n";
+  const nlohmann::json net_summary = {
+      {"clock", c.net.clock},
+      {"links", links},
+      {"timing", timing},
+      {"events", log.count()},
+      {"ended_by_lost_node", gave_up.empty() ? nlohmann::json(nullptr) : nlohmann::json(gave_up)}};
+  experiment::write_file_atomically(std::filesystem::path(a.out) / "net.json",
+                                    net_summary.dump(2) + "\n");
+  if (const auto e = log.write_error(); !e.empty())
+    throw core::InputError(e + " (the run's other files are complete)");
   announce(fmt::format("state learner done {}", s.trials));
   if (!gave_up.empty()) {
-    std::fprintf(stderr, "vrl: error: %s; the run ended after trial %d (the files in %s are complete)\n",
+    std::fprintf(stderr,
+                 "vrl: error: %s; the run ended after trial %d (the files in %s are complete)\n",
                  gave_up.c_str(), s.trials, a.out.c_str());
     return 3;
   }
   if (!s.aborted.empty()) {
-    std::fprintf(stderr, "vrl: error: the run was aborted after trial %d: %s (the files in %s are complete)\n",
-                 s.trials, s.aborted.c_str(), a.out.c_str());
+    std::fprintf(
+        stderr,
+        "vrl: error: the run was aborted after trial %d: %s (the files in %s are complete)\n",
+        s.trials, s.aborted.c_str(), a.out.c_str());
     return 3;
   }
   std::printf("%s after %d trials (first success: %s), %d units, %.1f s; results in %s\n",
-              s.reached ? "stop rule met" : (s.interrupted ? "interrupted" : "trial cap reached"), s.trials,
-              s.first_success ? std::to_string(s.first_success).c_str() : "none", s.units_critic, s.wall_s,
-              a.out.c_str());
+              s.reached ? "stop rule met" : (s.interrupted ? "interrupted" : "trial cap reached"),
+              s.trials, s.first_success ? std::to_string(s.first_success).c_str() : "none",
+              s.units_critic, s.wall_s, a.out.c_str());
   return s.interrupted ? 130 : 0;
 }
 
 int run_node(const NodeArgs& a) {
   if (a.role == "learner") return run_learner(a);
   const auto role = net::role_from_name(a.role);
-  if (role != net::pb::ROBOT && role != net::pb::DEVICE && role != net::pb::VIRTUAL && role != net::pb::TRACKER) {
-    throw core::InputError("vrl node: unknown role '" + a.role + "' (robot, device, virtual, tracker or learner)");
+  if (role != net::pb::ROBOT && role != net::pb::DEVICE && role != net::pb::VIRTUAL &&
+      role != net::pb::TRACKER) {
+    throw core::InputError("vrl node: unknown role '" + a.role +
+                           "' (robot, device, virtual, tracker or learner)");
   }
   return run_server(a, role);
 }
@@ -199,18 +233,23 @@ int run_node(const NodeArgs& a) {
 
 void add_node_command(CLI::App& app, std::vector<Command>& out) {
   auto a = std::make_shared<NodeArgs>();
-  auto* cmd = app.add_subcommand("node", "run one networked node: robot, device, virtual, tracker or learner");
+  auto* cmd = app.add_subcommand(
+      "node", "run one networked node: robot, device, virtual, tracker or learner");
   cmd->add_option("role", a->role, "robot | device | virtual | tracker | learner")->required();
   cmd->add_option("--config", a->config, "TOML config file (default: built-in paper settings)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--host", a->host, "address to listen on (default net.bind_host)");
-  cmd->add_option("--port", a->port, "port to listen on (default net.base_port + offset; 0 = ephemeral)");
-  cmd->add_option("--key", a->key, "this node's CURVE key pair (vrl keygen); required off loopback");
-  cmd->add_option("--allow", a->allow, "server: allowed client public keys (files, comma-separated)");
+  cmd->add_option("--port", a->port,
+                  "port to listen on (default net.base_port + offset; 0 = ephemeral)");
+  cmd->add_option("--key", a->key,
+                  "this node's CURVE key pair (vrl keygen); required off loopback");
+  cmd->add_option("--allow", a->allow,
+                  "server: allowed client public keys (files, comma-separated)");
   cmd->add_option("--server-key", a->server_key, "learner: the nodes' CURVE public key");
   cmd->add_option("--log", a->log, "append events to this file too");
-  cmd->add_option("--robot", a->robot, "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810");
+  cmd->add_option("--robot", a->robot,
+                  "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810");
   cmd->add_option("--device", a->device, "learner: the device node's endpoint");
   cmd->add_option("--virtual", a->virt, "learner: the virtual-space node's endpoint");
   cmd->add_option("--tracker", a->tracker, "learner: the tracker node's endpoint (--env real)");
@@ -219,9 +258,16 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
   cmd->add_option("--out", a->out, "learner: output folder");
   cmd->add_option("--init", a->init, "learner: continue from this model file");
-  add_view_flags(cmd, a->view, "learner: ", "serve a live view of the run (prints 'view: URL')",
-                 "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
-                 "paced, it runs at real time already");
+  cmd->add_flag("--force", a->force,
+                "learner: replace the run in a non-empty --out (removes the files a run writes "
+                "there first, and "
+                "refuses, removing nothing, if the folder holds any other file)");
+  // vrl up has claimed --out already and writes the nodes' logs into it
+  cmd->add_flag("--out-claimed", a->out_claimed)->group("");
+  add_view_flags(
+      cmd, a->view, "learner: ", "serve a live view of the run (prints 'view: URL')",
+      "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
+      "paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_node(*a); }});
 }
 

@@ -7,6 +7,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/statvfs.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,8 +28,8 @@
 #include <vector>
 
 #include "commands.h"
-#include "view_flags.h"
 #include "net_view.h"
+#include "view_flags.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/nodes.h"
@@ -51,6 +52,7 @@ struct UpArgs {
   int restarts = 1;
   std::vector<std::string> external;
   bool quiet = false;
+  bool force = false;
   viewer::ViewFlags view;
 };
 
@@ -79,7 +81,8 @@ std::string self_exe() {
 
 std::string describe(int status) {
   if (WIFEXITED(status)) return fmt::format("exited with code {}", WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return fmt::format("killed by signal {} ({})", WTERMSIG(status), strsignal(WTERMSIG(status)));
+  if (WIFSIGNALED(status))
+    return fmt::format("killed by signal {} ({})", WTERMSIG(status), strsignal(WTERMSIG(status)));
   return "ended";
 }
 
@@ -154,7 +157,8 @@ class Display {
   explicit Display(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
   void show(const std::vector<Child*>& kids) {
     std::string line = "[vrl up]";
-    for (const auto* c : kids) line += fmt::format(" {}: {} |", c->role, c->alive ? c->state : "down");
+    for (const auto* c : kids)
+      line += fmt::format(" {}: {} |", c->role, c->alive ? c->state : "down");
     line.pop_back();
     if (quiet_ || line == last_) return;
     last_ = line;
@@ -223,26 +227,41 @@ int run_up(const UpArgs& a) {
   }
   // the view shows the learner's run; the nodes alone have no trials to show
   if (a.view.view && a.out.empty()) {
-    throw core::InputError("vrl up: --view needs --out: without it only the nodes run, and there is no learning to show");
+    throw core::InputError(
+        "vrl up: --view needs --out: without it only the nodes run, and there is no learning to "
+        "show");
   }
   // checked here too, so that a bad speed is reported before any node starts
   networked_view_flags(a.view, config);
   // the nodes of the stage: virtual space is driven by the device, the real pole is tracked
-  const std::vector<std::string> roles = config.run.env == "virtual"
-                                             ? std::vector<std::string>{"robot", "device", "virtual"}
-                                             : std::vector<std::string>{"robot", "tracker"};
+  const std::vector<std::string> roles =
+      config.run.env == "virtual" ? std::vector<std::string>{"robot", "device", "virtual"}
+                                  : std::vector<std::string>{"robot", "tracker"};
   const std::string exe = self_exe();
   // where the nodes' logs (and keys) go
-  const fs::path dir = a.out.empty() ? fs::temp_directory_path() / fmt::format("vrl-up-{}", getpid()) : fs::path(a.out);
-  fs::create_directories(dir / "logs");
+  const fs::path dir = a.out.empty()
+                           ? fs::temp_directory_path() / fmt::format("vrl-up-{}", getpid())
+                           : fs::path(a.out);
+  // one run per folder, as vrl learn; the learner is told the folder is claimed (the nodes' logs go
+  // there)
+  if (!a.out.empty()) experiment::claim_run_dir(a.out, a.force);
+  {
+    std::error_code ec;
+    fs::create_directories(dir / "logs", ec);
+    if (ec)
+      throw core::InputError(
+          fmt::format("vrl up: cannot create '{}': {}", (dir / "logs").string(), ec.message()));
+  }
   std::map<std::string, std::string> external;
   for (const auto& e : a.external) {
     const auto eq = e.find('=');
-    if (eq == std::string::npos) throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
+    if (eq == std::string::npos)
+      throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
     const auto role = e.substr(0, eq);
     if (std::find(roles.begin(), roles.end(), role) == roles.end()) {
-      throw core::InputError("--external '" + e + "': the role must be one of the " + config.run.env +
-                             " stage's nodes (" + fmt::format("{}", fmt::join(roles, ", ")) + ")");
+      throw core::InputError("--external '" + e + "': the role must be one of the " +
+                             config.run.env + " stage's nodes (" +
+                             fmt::format("{}", fmt::join(roles, ", ")) + ")");
     }
     external[role] = e.substr(eq + 1);
   }
@@ -300,8 +319,9 @@ int run_up(const UpArgs& a) {
       if (!c->alive) {
         if (c->state == "external") continue;
         teardown("");
-        throw core::InputError(fmt::format("vrl up: the {} node did not start: {} (see {})", c->role,
-                                           describe(c->status), (dir / "logs" / (c->role + ".log")).string()));
+        throw core::InputError(fmt::format("vrl up: the {} node did not start: {} (see {})",
+                                           c->role, describe(c->status),
+                                           (dir / "logs" / (c->role + ".log")).string()));
       }
       drain(*c);
       reap(*c, 0.0);
@@ -319,7 +339,7 @@ int run_up(const UpArgs& a) {
   if (!a.out.empty()) {
     learner = std::make_unique<Child>();
     learner->role = "learner";
-    learner->args = {"node", "learner", "--out", a.out};
+    learner->args = {"node", "learner", "--out", a.out, "--out-claimed"};
     if (!a.init.empty()) learner->args.insert(learner->args.end(), {"--init", a.init});
     for (const auto& n : nodes) {
       learner->args.push_back("--" + n->role);
@@ -328,9 +348,9 @@ int run_up(const UpArgs& a) {
     learner->args.insert(learner->args.end(), common.begin(), common.end());
     learner->args.insert(learner->args.end(), client_keys.begin(), client_keys.end());
     if (a.view.view) {
-      learner->args.insert(learner->args.end(), {"--view", "--view-host", a.view.host, "--view-port",
-                                                 std::to_string(a.view.port), "--view-speed",
-                                                 fmt::format("{}", a.view.speed)});
+      learner->args.insert(learner->args.end(), {"--view", "--view-host", a.view.host,
+                                                 "--view-port", std::to_string(a.view.port),
+                                                 "--view-speed", fmt::format("{}", a.view.speed)});
     }
     spawn(*learner, exe, (dir / "logs" / "learner.log").string());
     all.push_back(learner.get());
@@ -338,6 +358,7 @@ int run_up(const UpArgs& a) {
 
   int rc = 0;
   bool stopping = false;
+  bool stop_now_sent = false;
   std::string failure;
   for (;;) {
     std::vector<pollfd> fds;
@@ -352,7 +373,8 @@ int run_up(const UpArgs& a) {
       if (c->alive || c == learner.get()) continue;
       // a node died
       if (stopping) continue;
-      const std::string what = fmt::format("the {} node (pid {}) {}", c->role, c->pid, describe(c->status));
+      const std::string what =
+          fmt::format("the {} node (pid {}) {}", c->role, c->pid, describe(c->status));
       if (c->restarts < a.restarts) {
         ++c->restarts;
         display.note("vrl up: " + what + fmt::format("; restarting it on port {}", c->port));
@@ -374,24 +396,28 @@ int run_up(const UpArgs& a) {
     display.show(all);
     if (learner != nullptr && !learner->alive) {
       rc = WIFEXITED(learner->status) ? WEXITSTATUS(learner->status) : 1;
+      if (stopping && rc == 0) rc = 130;
       if (!WIFEXITED(learner->status)) failure = "the learner " + describe(learner->status);
       break;
     }
     if (g_stop.load() && !stopping) {
       stopping = true;
-      display.note("vrl up: stopping (Ctrl-C)");
-      if (learner != nullptr) {
-        // the learner stops the arm, ends the trial and writes its files
-        terminate(*learner, SIGINT);
-        if (!reap(*learner, 15.0)) {
-          terminate(*learner, SIGKILL);
-          reap(*learner, 1.0);
-        }
-        rc = 130;
+      if (learner == nullptr) {
+        display.note("vrl up: stopping (Ctrl-C)");
+        break;
       }
-      break;
+      // the learner ends its trial, stops the arm and writes its files; the nodes stay up for it
+      display.note("vrl up: stopping after the learner's current trial; Ctrl-C again to stop now");
+      terminate(*learner, SIGINT);
+      rc = 130;
     }
-    if (stopping) break;
+    if (stopping && learner != nullptr && g_stop_now.load() && !stop_now_sent) {
+      // the second Ctrl-C: the learner voids the trial in progress and ends at once
+      stop_now_sent = true;
+      display.note("vrl up: stopping now");
+      terminate(*learner, SIGINT);
+    }
+    if (stopping && learner == nullptr) break;
   }
   if (learner != nullptr && learner->alive) {
     terminate(*learner, SIGINT);
@@ -402,8 +428,21 @@ int run_up(const UpArgs& a) {
   if (learner != nullptr && rc != 0 && rc != 130) {
     // the learner's own words on why the run ended
     std::ifstream log(dir / "logs" / "learner.log");
+    bool said = false;
     for (std::string line; std::getline(log, line);) {
-      if (line.rfind("vrl: error:", 0) == 0) std::fprintf(stderr, "%s\n", line.c_str());
+      if (line.rfind("vrl: error:", 0) == 0) {
+        std::fprintf(stderr, "%s\n", line.c_str());
+        said = true;
+      }
+    }
+    if (!said) {
+      // its log could not say (a full disk takes the log too)
+      struct statvfs fsinfo {};
+      const bool full = statvfs(dir.c_str(), &fsinfo) == 0 && fsinfo.f_bavail == 0;
+      std::fprintf(
+          stderr, "vrl: error: the learner ended with exit code %d and %s holds no reason%s\n", rc,
+          (dir / "logs" / "learner.log").c_str(),
+          full ? fmt::format(": the file system holding {} is full", dir.string()).c_str() : "");
     }
   }
   if (!failure.empty()) {
@@ -417,24 +456,35 @@ int run_up(const UpArgs& a) {
 
 void add_up_command(CLI::App& app, std::vector<Command>& out) {
   auto a = std::make_shared<UpArgs>();
-  auto* cmd = app.add_subcommand("up", "start a local set of nodes (and, with --out, a learning run across them)");
-  cmd->add_option("--env", a->env, "environment: virtual (robot, device, virtual) or real (robot, tracker)");
+  auto* cmd = app.add_subcommand(
+      "up", "start a local set of nodes (and, with --out, a learning run across them)");
+  cmd->add_option("--env", a->env,
+                  "environment: virtual (robot, device, virtual) or real (robot, tracker)");
   cmd->add_option("--seed", a->seed, "random seed (default: the config's run.seed)");
   cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
-  cmd->add_option("--out", a->out, "run a learning run into this folder (the same files as vrl learn)");
+  cmd->add_option("--out", a->out,
+                  "run a learning run into this folder (the same files as vrl learn)");
   cmd->add_option("--max-trials", a->max_trials, "trial cap");
-  cmd->add_option("--init", a->init, "continue from this model file (transfer, as vrl learn --init)")
+  cmd->add_option("--init", a->init,
+                  "continue from this model file (transfer, as vrl learn --init)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--curve", a->curve, "encrypt and authenticate every link with fresh CURVE keys");
-  cmd->add_option("--restarts", a->restarts, "restart a node that dies this many times (default 1)");
-  cmd->add_option("--external", a->external, "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
+  cmd->add_option("--restarts", a->restarts,
+                  "restart a node that dies this many times (default 1)");
+  cmd->add_option("--external", a->external,
+                  "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
   cmd->add_flag("--quiet", a->quiet, "no status line");
-  add_view_flags(cmd, a->view, "",
-                 "with --out, serve a live view of the learner's run (prints 'view: URL'); the nodes "
-                 "alone (no --out) have nothing to show",
-                 "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
-                 "paced, it runs at real time already");
+  cmd->add_flag("--force", a->force,
+                "replace the run in a non-empty --out (removes the files a run writes there first, "
+                "and refuses, "
+                "removing nothing, if the folder holds any other file)");
+  add_view_flags(
+      cmd, a->view, "",
+      "with --out, serve a live view of the learner's run (prints 'view: URL'); the nodes "
+      "alone (no --out) have nothing to show",
+      "with --view, times real time (default 1; 0: unpaced); net.clock = \"realtime\" is never "
+      "paced, it runs at real time already");
   out.push_back({cmd, [a] { return run_up(*a); }});
 }
 

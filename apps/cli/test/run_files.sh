@@ -64,6 +64,27 @@ study_disk_full)
   [ ! -e "$d/table1.json" ] || fail "a table1.json of $(stat -c %s "$d/table1.json") bytes"
   [ ! -e "$d/index.md" ] || fail "an index.md written after the table failed"
   ;;
+up_reused_out)
+  # vrl up and vrl node learner keep one run per folder, as vrl learn does
+  d=$tmp/up
+  run "$vrl" up --env virtual --max-trials 1 --quiet --out "$d"; [ $rc -eq 0 ] || fail "first up: $rc $err"
+  before=$(cat "$d/trials.csv")
+  run "$vrl" up --env virtual --max-trials 1 --quiet --out "$d"
+  [ $rc -eq 2 ] && grep -q "a second run would mix its files with the first's" <<<"$err" || fail "second up: $rc $err"
+  [ "$(cat "$d/trials.csv")" = "$before" ] || fail "the refused up touched trials.csv"
+  run "$vrl" node learner --env virtual --max-trials 1 --out "$d"
+  [ $rc -eq 2 ] && grep -q "a second run would mix" <<<"$err" || fail "node learner into a used folder: $rc $err"
+  run "$vrl" up --env virtual --max-trials 1 --quiet --force --out "$d"; [ $rc -eq 0 ] || fail "up --force: $rc $err"
+  [ -s "$d/summary.json" ] && [ -s "$d/net.json" ] || fail "up --force left no run"
+  ;;
+up_disk_full)
+  # the learner cannot write its files, nor its log: vrl up still says why it failed
+  d=$tmp/upfull
+  run limited 0 "$vrl" up --env virtual --max-trials 2 --quiet --out "$d"
+  [ $rc -eq 2 ] || fail "expected exit 2, got $rc: $err"
+  grep -q "vrl: error: the learner ended with exit code 2 and .*learner.log holds no reason" <<<"$err" || fail "message: $err"
+  [ ! -e "$d/summary.json" ] || fail "a summary.json after failed writes"
+  ;;
 keygen)
   run "$vrl" keygen robot --dir "$tmp/keys"; [ $rc -eq 0 ] || fail "keygen: $rc $err"
   [ "$(stat -c %a "$tmp/keys/robot.key")" = 600 ] || fail "robot.key mode $(stat -c %a "$tmp/keys/robot.key")"

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <limits>
 
@@ -81,7 +83,8 @@ EventLog::~EventLog() {
 void EventLog::open(const std::string& path) {
   if (file_ != nullptr) std::fclose(file_);
   file_ = std::fopen(path.c_str(), "a");
-  if (file_ == nullptr) throw core::InputError("cannot open the event log '" + path + "'");
+  if (file_ == nullptr) throw core::InputError("cannot open the event log '" + path + "': " + std::strerror(errno));
+  path_ = path;
 }
 
 std::string utc_stamp() {
@@ -102,9 +105,12 @@ void EventLog::log(std::string_view cause) {
   // counts from each machine's boot)
   const std::string t = utc_stamp();
   if (echo_) std::fprintf(stderr, "[%s] %s: %.*s\n", t.c_str(), node_.c_str(), static_cast<int>(cause.size()), cause.data());
-  if (file_ != nullptr) {
-    std::fprintf(file_, "[%s] %s: %.*s\n", t.c_str(), node_.c_str(), static_cast<int>(cause.size()), cause.data());
-    std::fflush(file_);
+  if (file_ != nullptr && write_error_.empty()) {
+    const int n = std::fprintf(file_, "[%s] %s: %.*s\n", t.c_str(), node_.c_str(), static_cast<int>(cause.size()),
+                               cause.data());
+    if (n < 0 || std::fflush(file_) != 0) {
+      write_error_ = fmt::format("writing the event log '{}' failed: {}", path_, std::strerror(errno));
+    }
   }
 }
 

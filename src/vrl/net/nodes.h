@@ -39,8 +39,9 @@ int port_offset(pb::Role role);
 /// core::InputError naming the problem, with `source` as the file name in messages.
 /// `before_validate`, when given, sees (and may change or refuse, by throwing) the config before
 /// it is validated, which may look at files it names.
-experiment::Config config_from_toml(const std::string& text, const std::string& source,
-                                    const std::function<void(experiment::Config&)>& before_validate = {});
+experiment::Config config_from_toml(
+    const std::string& text, const std::string& source,
+    const std::function<void(experiment::Config&)>& before_validate = {});
 
 /// The wall-clock time now in UTC, ISO-8601 with milliseconds: "2026-12-16T14:30:05.123Z".
 std::string utc_stamp();
@@ -59,6 +60,12 @@ class EventLog {
   void log(std::string_view cause);
   /// Events logged so far.
   std::uint64_t count() const { return count_.load(); }
+  /// Why a line could not be written to the file ("" while every line was): the file keeps
+  /// its whole lines, and the caller reports this at the end of the run.
+  std::string write_error() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return write_error_;
+  }
   /// When false, lines go only to the file.
   void set_echo(bool echo) { echo_ = echo; }
   /// A callback for a server's security events (ServerSecurity::log) that logs here.
@@ -68,8 +75,10 @@ class EventLog {
 
  private:
   std::string node_;
-  std::mutex mu_;
+  mutable std::mutex mu_;
   std::FILE* file_ = nullptr;
+  std::string path_;
+  std::string write_error_;
   std::atomic<std::uint64_t> count_{0};
   bool echo_ = true;
 };

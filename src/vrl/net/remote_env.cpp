@@ -92,13 +92,6 @@ RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
 
 RemoteEnv::~RemoteEnv() {
   stop_all("the learner finished");
-  if (realtime_ && !options_.timing_csv.empty()) {
-    if (std::FILE* f = std::fopen(options_.timing_csv.c_str(), "w")) {
-      const auto text = timing_.csv();
-      std::fwrite(text.data(), 1, text.size(), f);
-      std::fclose(f);
-    }
-  }
 }
 
 std::vector<LinkStats> RemoteEnv::link_stats() const {

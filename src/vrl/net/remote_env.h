@@ -48,8 +48,6 @@ struct RemoteOptions {
   const std::atomic<bool>* stop = nullptr;
   /// Safety events and link faults (the caller's; may be null).
   EventLog* log = nullptr;
-  /// Realtime: every control period's timing is written here as CSV (empty: not written).
-  std::string timing_csv;
   /// Name in Hello, for the nodes' logs.
   std::string name = "learner";
 };
