@@ -12,7 +12,8 @@ saving.{png,svg} from whatever cells have a table1.json, and says which cells ar
 
 A cell (TOML, [[cell]]): name, group (one curve per group in the figure), config (a TOML file;
 default configs/paper.toml), set (a list of "key=value", applied after the file's top-level
-base_set unless the cell says base = false), seeds and max_trials (override the command line).
+base_set unless the cell says base = false), seeds and max_trials (override the command line),
+plot (false: in the tables but not drawn as a point of its group's curve).
 Its x position in the figure, the world's lag, is measured from its runs (lag_ms below). A run that missed the stop rule counts at the cap and is marked.
 """
 import argparse
@@ -124,7 +125,8 @@ def summarize(cell, out):
     t = json.load(open(path))
     cap = t.get("trial_cap")
     rows = {c["name"]: c for c in t["conditions"]}
-    fig = {"name": cell["name"], "group": cell.get("group", ""), "lag_ms": world_lag_ms(cell, out),
+    fig = {"name": cell["name"], "group": cell.get("group", ""), "plot": cell.get("plot", True),
+           "lag_ms": world_lag_ms(cell, out),
            "set": cell["sets"], "config": cell.get("config", "configs/paper.toml"),
            "seeds": t["seeds"], "cap": cap}
     # the first stages' own reached flags are not in table1.json: a stage at the cap is unreached
@@ -188,7 +190,7 @@ def draw(figs, report):
         # both runs at the cap: the saving is unknown, not zero
         both_capped = g.get("real_only") and not g["real_only"]["all_reached"] and \
             g.get("sim_first") and not g["sim_first"]["all_reached"]
-        if g.get("lag_ms") is not None and "saving_pct" in g and g["group"] and not both_capped:
+        if g.get("lag_ms") is not None and "saving_pct" in g and g["group"] and g.get("plot", True) and not both_capped:
             groups.setdefault(g["group"], []).append(g)
     if not groups:
         return
