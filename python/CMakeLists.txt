@@ -1,0 +1,46 @@
+# The Python package vrl: the binding (_core) and the pure-Python parts, assembled in
+# build/python/vrl, so that PYTHONPATH=build/python imports it (README.md, "Python").
+set(VRL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
+set(VRL_PYTHON_SOURCES __init__.py _env.py _runs.py)
+
+# NO_EXTRAS: no LTO or stripping, which a one-file module gains nothing from
+pybind11_add_module(vrl_python MODULE NO_EXTRAS src/module.cpp)
+target_link_libraries(vrl_python PRIVATE vrl::experiment fmt::fmt)
+set_target_properties(vrl_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${VRL_PYTHON_DIR}/vrl)
+# copied at configure time; the build reconfigures when one changes
+foreach(f ${VRL_PYTHON_SOURCES})
+  configure_file(vrl/${f} ${VRL_PYTHON_DIR}/vrl/${f} COPYONLY)
+endforeach()
+
+# installed beside Debian's own packages: /usr/lib/python3/dist-packages under /usr,
+# PREFIX/lib/python3.X/dist-packages elsewhere (on Debian's sys.path for /usr/local)
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(_site lib/python3/dist-packages)
+else()
+  set(_site lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
+endif()
+set(VRL_PYTHON_INSTALL_DIR ${_site} CACHE PATH "where `cmake --install` puts the vrl package")
+install(TARGETS vrl_python LIBRARY DESTINATION ${VRL_PYTHON_INSTALL_DIR}/vrl)
+list(TRANSFORM VRL_PYTHON_SOURCES PREPEND vrl/)
+install(FILES ${VRL_PYTHON_SOURCES} DESTINATION ${VRL_PYTHON_INSTALL_DIR}/vrl)
+
+if(VRL_BUILD_TESTS)
+  # the C++ learner's V(s) and u(s), for the bit-for-bit test of Model.value and Model.action
+  add_executable(vrl_model_probe test/model_probe.cpp)
+  target_link_libraries(vrl_model_probe PRIVATE vrl::experiment)
+  # one ctest entry per test file, run by Debian's pytest on the built package
+  foreach(_case env learn model runs errors gymnasium)
+    add_test(NAME python.${_case}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                     ${CMAKE_CURRENT_SOURCE_DIR}/test/test_${_case}.py)
+    set_tests_properties(python.${_case} PROPERTIES TIMEOUT 120 ENVIRONMENT
+      "PYTHONPATH=${VRL_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;VRL_BIN=$<TARGET_FILE:vrl>;VRL_MODEL_PROBE=$<TARGET_FILE:vrl_model_probe>;VRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endforeach()
+  # skipped, not passed, where gymnasium is absent (pytest: no test collected)
+  set_tests_properties(python.gymnasium PROPERTIES SKIP_RETURN_CODE 5)
+  # examples/notebook.py end to end, two trials a stage
+  add_test(NAME python.notebook COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/notebook.py
+           --max-trials 2 --force --out ${CMAKE_CURRENT_BINARY_DIR}/notebook-out)
+  set_tests_properties(python.notebook PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "wrote .*learning.png"
+    ENVIRONMENT "PYTHONPATH=${VRL_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mpl")
+endif()
