@@ -5,7 +5,10 @@ device of the virtual stage. A lab replaces `Device.sample` by reads from its ow
     python3 examples/device_bridge.py --port 0          # prints "vrl-node: ready device ENDPOINT"
     vrl up --env virtual --out runs/py --external device=ENDPOINT
 
-Needs Debian's python3-zmq and python3-protobuf, and protoc to generate the message module.
+Needs pyzmq and protobuf (Debian's python3-zmq and python3-protobuf, which /usr/bin/python3
+has; any other Python 3.11 or later: pip install -r examples/requirements.txt), and protoc
+(Debian's protobuf-compiler) to generate the message module. The python3 first on a PATH
+may lack them: run it as `/usr/bin/python3 examples/device_bridge.py` then.
 """
 import argparse
 import math
@@ -17,7 +20,12 @@ import tempfile
 import time
 import tomllib
 
-import zmq
+try:
+    import zmq
+    import google.protobuf  # noqa: F401  (the generated module imports it)
+except ImportError as e:
+    sys.exit(f"device_bridge.py: {e.name} is not installed for {sys.executable}: use Debian's "
+             "/usr/bin/python3 or pip install -r examples/requirements.txt")
 
 PROTOCOL = 1  # the version this bridge speaks
 

@@ -6,7 +6,10 @@ its own tracker, mapped to the robot's frame in metres.
     python3 examples/tracker_bridge.py --port 0         # prints "vrl-node: ready tracker ENDPOINT"
     vrl up --env real --out runs/py --external tracker=ENDPOINT
 
-Needs Debian's python3-zmq and python3-protobuf, and protoc to generate the message module.
+Needs pyzmq and protobuf (Debian's python3-zmq and python3-protobuf, which /usr/bin/python3
+has; any other Python 3.11 or later: pip install -r examples/requirements.txt), and protoc
+(Debian's protobuf-compiler) to generate the message module. The python3 first on a PATH
+may lack them: run it as `/usr/bin/python3 examples/tracker_bridge.py` then.
 """
 import argparse
 import math
@@ -18,7 +21,12 @@ import tempfile
 import time
 import tomllib
 
-import zmq
+try:
+    import zmq
+    import google.protobuf  # noqa: F401  (the generated module imports it)
+except ImportError as e:
+    sys.exit(f"tracker_bridge.py: {e.name} is not installed for {sys.executable}: use Debian's "
+             "/usr/bin/python3 or pip install -r examples/requirements.txt")
 
 PROTOCOL = 2  # the tracker's messages are new in version 2
 
