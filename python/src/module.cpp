@@ -36,7 +36,8 @@ constexpr double kMaxScaledState = 1e150;
 
 // vrl reports every bad input as core::InputError; Python tells a file's problems (OSError)
 // from a bad value (ValueError). These are the openings of vrl's messages about files and
-// folders; python/test/test_errors.py holds one case of each kind.
+// folders; python/test/test_errors.py checks the ones a user meets (a missing, unreadable or
+// foreign file or folder, a full disk).
 bool is_file_problem(std::string_view m) {
   for (const char* p : {"cannot open", "is a folder", "not a regular file", "cannot create", "not writable",
                         "cannot write", "writing '", "writing model file", "cannot move", "cannot rename",
@@ -151,7 +152,11 @@ class EnvCore {
   double to_action(py::handle action) const {
     double u = 0.0;
     if (PyFloat_Check(action.ptr()) || PyLong_Check(action.ptr())) {
-      u = action.cast<double>();
+      u = PyFloat_AsDouble(action.ptr());
+      if (u == -1.0 && PyErr_Occurred()) {
+        PyErr_Clear();  // an int too large for a double
+        raise_value("action u is too large for a double");
+      }
     } else {
       // anything array-like of one element, as Box(shape=(1,)).sample() gives
       // numpy would read None as NaN and "0.1" as a number: neither is an action

@@ -40,6 +40,7 @@ def test_make_errors(kwargs, error, message):
     (math.nan, r"action u must be finite \(got nan\)"),
     ([math.inf], r"action u must be finite \(got inf\)"),
     (0.5, r"action u = 0.5 m is outside the action space \[-0.02, 0.02\]"),
+    (10**400, r"action u is too large for a double"),
 ])
 @pytest.mark.parametrize("name", ["sim", "real"])
 def test_bad_actions(name, action, message):
@@ -54,8 +55,10 @@ def test_call_order_and_seeds():
     env = vrl.make("sim")
     with pytest.raises(RuntimeError, match=r"call reset\(\) first"):
         env.step(0.0)
-    with pytest.raises(ValueError, match=r"seed must be >= 0 \(got -1\)"):
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 9223372036854775807\] \(got -1\)"):
         env.reset(seed=-1)
+    with pytest.raises(ValueError, match=r"seed must be in .* \(got 9223372036854775808\)"):
+        env.reset(seed=2**63)
     with pytest.raises(ValueError, match="seed must be a whole number"):
         env.reset(seed=1.5)
     with pytest.raises(ValueError, match="reset options are not supported"):
@@ -104,6 +107,32 @@ def test_learn_errors(tmp_path):
     with pytest.raises(OSError, match="holds files vrl does not write there"):
         vrl.learn(env="sim", max_trials=1, out=tmp_path / "full", force=True)
     assert (tmp_path / "full" / "mine.txt").exists()
+
+
+def test_out_not_a_folder_and_force_with_init_inside(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OSError, match=r"output folder '.*file': not a folder"):
+        vrl.learn(env="sim", max_trials=1, out=tmp_path / "file")
+    vrl.learn(env="sim", max_trials=1, out=tmp_path / "r")
+    with pytest.raises(ValueError, match=r"init '.*model.vrlm' is in out '.*r', which force would empty first"):
+        vrl.learn(env="sim", max_trials=1, out=tmp_path / "r", init=tmp_path / "r" / "model.vrlm", force=True)
+
+
+def test_full_disk_is_an_oserror(tmp_path):
+    # a file size limit stands for a full disk, as in apps/cli/test/run_files.sh
+    code = f"""
+import resource, signal, vrl
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (8192, 8192))
+try:
+    vrl.learn(env="sim", max_trials=3000, out={str(tmp_path / 'r')!r})
+except OSError as e:
+    print(e)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"writing '{tmp_path / 'r'}/") and "failed: File too large" in r.stdout
+    assert not (tmp_path / "r" / "summary.json").exists()
 
 
 def test_interpreter_survives_every_bad_input(tmp_path):

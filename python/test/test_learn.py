@@ -1,6 +1,8 @@
 """vrl.learn: the run of `vrl learn`, the same files byte for byte, and its per-trial callback."""
 
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -90,3 +92,23 @@ def test_out_is_one_run_per_folder(tmp_path):
     with pytest.raises(OSError, match="already holds files"):
         vrl.learn(env="sim", seed=1, max_trials=2, out=tmp_path / "r")
     assert vrl.learn(env="sim", seed=2, max_trials=3, out=tmp_path / "r", force=True)["trials"] == 3
+
+
+def test_ctrl_c_ends_the_run_after_the_trial(tmp_path):
+    # in a child: a thread sends SIGINT once trial 1 is in, at whatever point the run is then
+    # (in a trial, with the GIL released, or between trials); the run ends with every file whole
+    code = f"""
+import os, signal, threading, vrl
+first = threading.Event()
+threading.Thread(target=lambda: (first.wait(), os.kill(os.getpid(), signal.SIGINT)), daemon=True).start()
+try:
+    vrl.learn(env="virtual", seed=1, out={str(tmp_path / 'r')!r}, callback=lambda row: first.set())
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout == "interrupted\n", r.stderr
+    run = vrl.load_run(tmp_path / "r")
+    assert run.summary["interrupted"] is True and not run.summary["reached"]
+    assert 1 <= len(run.trials) == run.summary["trials"] < 30000
+    assert vrl.Model.load(tmp_path / "r" / "model.vrlm").header["provenance"]["trials"] == len(run.trials)

@@ -87,10 +87,12 @@ class Env(_Base):
         self.action_space = _box([core.u_low], [core.u_high], (1,))
 
     def reset(self, *, seed=None, options=None):
-        if _gym is not None:
-            super().reset(seed=seed)  # gymnasium's np_random, which its checker inspects
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
             raise ValueError(f"seed must be a whole number (got {seed!r})")
+        if seed is not None and not 0 <= seed <= 2**63 - 1:
+            raise ValueError(f"seed must be in [0, {2**63 - 1}] (got {seed})")
+        if _gym is not None:
+            super().reset(seed=seed)  # gymnasium's np_random, which its checker inspects
         if options:
             raise ValueError(f"reset options are not supported (got {sorted(options)})")
         return self._core.reset(None if seed is None else int(seed))
