@@ -35,14 +35,15 @@ namespace {
 constexpr double kMaxScaledState = 1e150;
 
 // vrl reports every bad input as core::InputError; Python tells a file's problems (OSError)
-// from a bad value (ValueError). These are the openings of vrl's messages about files and
+// from a bad value (ValueError). These phrases occur only in vrl's messages about files and
 // folders; python/test/test_errors.py checks the ones a user meets (a missing, unreadable or
 // foreign file or folder, a full disk).
 bool is_file_problem(std::string_view m) {
-  for (const char* p : {"cannot open", "is a folder", "not a regular file", "cannot create", "not writable",
-                        "cannot write", "writing '", "writing model file", "cannot move", "cannot rename",
-                        "cannot remove", "cannot list", "already holds files", "holds files vrl does not write",
-                        "not a folder", "does not exist"}) {
+  for (const char* p :
+       {"cannot open", "is a folder", "not a regular file", "cannot create", "not writable",
+        "cannot write", "writing '", "writing model file", "cannot move", "cannot rename",
+        "cannot remove", "cannot list", "already holds files", "holds files vrl does not write",
+        "not a folder", "does not exist"}) {
     if (m.find(p) != std::string_view::npos) return true;
   }
   return false;
@@ -111,7 +112,8 @@ class EnvCore {
 
   py::tuple step(py::handle action) {
     need_open();
-    if (!running_) throw std::runtime_error("the trial has ended (or not begun): call reset() first");
+    if (!running_)
+      throw std::runtime_error("the trial has ended (or not begun): call reset() first");
     const double u = to_action(action);
     const auto r = env_->step(u, env_rng_);
     obs_ = r.obs;
@@ -161,18 +163,23 @@ class EnvCore {
       // anything array-like of one element, as Box(shape=(1,)).sample() gives
       // numpy would read None as NaN and "0.1" as a number: neither is an action
       py::array_t<double> a;
-      const bool numeric = !action.is_none() && !PyUnicode_Check(action.ptr()) && !PyBytes_Check(action.ptr()) &&
+      const bool numeric = !action.is_none() && !PyUnicode_Check(action.ptr()) &&
+                           !PyBytes_Check(action.ptr()) &&
                            (a = py::array_t<double, py::array::forcecast>::ensure(action));
       if (!numeric || a.size() != 1 || a.ndim() > 1) {
-        raise_value(fmt::format("action must be a number or an array of shape (1,) (the move u in m), got {}",
-                                numeric ? "shape " + shape_text(a) : std::string(py::str(py::type::handle_of(action).attr("__name__")))));
+        raise_value(fmt::format(
+            "action must be a number or an array of shape (1,) (the move u in m), got {}",
+            numeric ? "shape " + shape_text(a)
+                    : std::string(py::str(py::type::handle_of(action).attr("__name__")))));
       }
       u = *static_cast<const double*>(a.data());
     }
     if (!std::isfinite(u)) raise_value(fmt::format("action u must be finite (got {})", u));
     if (u < u_low() || u > u_high()) {
-      raise_value(fmt::format("action u = {} m is outside the action space [{}, {}] "
-                              "(learner.u_bias_m -/+ learner.u_max_m)", u, u_low(), u_high()));
+      raise_value(
+          fmt::format("action u = {} m is outside the action space [{}, {}] "
+                      "(learner.u_bias_m -/+ learner.u_max_m)",
+                      u, u_low(), u_high()));
     }
     return u;
   }
@@ -253,8 +260,10 @@ void learn(const std::string& config_path, const std::vector<std::string>& overr
   if (force && !init.empty()) {
     const auto init_dir = std::filesystem::weakly_canonical(init).parent_path();
     if (init_dir == std::filesystem::weakly_canonical(out)) {
-      throw core::InputError(fmt::format("init '{}' is in out '{}', which force would empty first; "
-                                         "copy the model elsewhere or choose another out", init, out));
+      throw core::InputError(
+          fmt::format("init '{}' is in out '{}', which force would empty first; "
+                      "copy the model elsewhere or choose another out",
+                      init, out));
     }
   }
   experiment::claim_run_dir(out, force);
@@ -317,10 +326,12 @@ class PyModel {
     for (py::ssize_t i = 0; i < n; ++i) {
       for (int j = 0; j < learning::kStateDim; ++j) {
         const double x = in(i, j);
-        if (!std::isfinite(x)) raise_value(fmt::format("states[{}, {}] is not finite ({})", i, j, x));
+        if (!std::isfinite(x))
+          raise_value(fmt::format("states[{}, {}] is not finite ({})", i, j, x));
         if (!(std::abs(mu[j] * x) <= kMaxScaledState)) {
-          raise_value(fmt::format("states[{}, {}] = {} is too far out for the basis (|mu * s| must be <= {})",
-                                  i, j, x, kMaxScaledState));
+          raise_value(fmt::format(
+              "states[{}, {}] = {} is too far out for the basis (|mu * s| must be <= {})", i, j, x,
+              kMaxScaledState));
         }
       }
     }
@@ -366,9 +377,12 @@ PYBIND11_MODULE(_core, m) {
   py::class_<experiment::Config>(m, "Config")
       .def_property_readonly("env", [](const experiment::Config& c) { return c.run.env; })
       .def_property_readonly("seed", [](const experiment::Config& c) { return c.run.seed; })
-      .def_property_readonly("control_dt_s", [](const experiment::Config& c) { return c.timing.control_dt_s; })
-      .def_property_readonly("decision_dt_s", [](const experiment::Config& c) { return c.timing.decision_dt_s; })
-      .def_property_readonly("success_steps", [](const experiment::Config& c) { return c.run.success_steps; })
+      .def_property_readonly("control_dt_s",
+                             [](const experiment::Config& c) { return c.timing.control_dt_s; })
+      .def_property_readonly("decision_dt_s",
+                             [](const experiment::Config& c) { return c.timing.decision_dt_s; })
+      .def_property_readonly("success_steps",
+                             [](const experiment::Config& c) { return c.run.success_steps; })
       .def("toml", [](const experiment::Config& c) { return experiment::to_toml(c); });
   m.def("load_config", &load_config, py::arg("path"), py::arg("overrides"));
 

@@ -121,3 +121,25 @@ def test_box_without_gymnasium():
     xs = [box.sample() for _ in range(100)]
     assert all(x in box and x.shape == (1,) and x.dtype == np.float64 for x in xs)
     assert np.array([3.0]) not in box and np.array([0.0, 0.0]) not in box
+
+
+@pytest.mark.parametrize("name", ["sim", "real"])
+def test_reset_seed_is_the_first_trial_of_vrl_learn(tmp_path, vrl_bin, name):
+    # a fresh learner's first trial moves nothing (V = 0, so sigma = 0 and u = 0): stepping
+    # u = 0 from reset(seed=s) must retrace trial 1 of `vrl learn --seed s`, sensor noise and all
+    from conftest import run_cli
+    run_cli(vrl_bin, "learn", "--env", name, "--seed", 11, "--max-trials", 1, "--quiet", "--out", tmp_path)
+    steps = int((tmp_path / "trials.csv").read_text().splitlines()[1].split(",")[1])
+    trace = (tmp_path / "trace.csv").read_text().splitlines()[1:]
+    env = vrl.make(name)
+    env.reset(seed=11)
+    rows, total, terminated = [], 0, False
+    while not terminated:
+        obs, _, terminated, truncated, info = env.step(0.0)
+        assert not truncated
+        total += info["control_steps"]
+        rows.append((total, f"{info['t_s']:.2f},{info['x_command_m']:.6f},{info['x_measured_m']:.6f},"
+                            f"{obs[0] * 180.0 / np.pi:.5f}"))
+    assert total == steps > 10
+    # the trace's rows at the end of each decision, and the failing one
+    assert [trace[n - 1] for n, _ in rows] == [r for _, r in rows]
