@@ -51,7 +51,7 @@ for m in "${marches[@]}"; do
     echo "portability: this CPU has no AVX2; -march=$m skipped"
     continue
   fi
-  VRL_BUILD_DIR="build-$m" bash scripts/build.sh -DVRL_MARCH="$m" -DVRL_BUILD_TESTS=OFF -DVRL_BUILD_BENCH=OFF >"$work/build-$m.log" || {
+  VRL_BUILD_DIR="build-$m" bash scripts/build.sh -DVRL_MARCH="$m" -DVRL_BUILD_TESTS=OFF -DVRL_BUILD_BENCH=OFF -DVRL_PYTHON=OFF >"$work/build-$m.log" || {
     cat "$work/build-$m.log" >&2
     exit 1
   }

@@ -11,4 +11,6 @@ else
   bash scripts/build.sh
 fi
 cd "${VRL_BUILD_DIR:-build}"
-ctest --output-on-failure -j"$(nproc)" --timeout 600
+# VRL_CTEST_EXCLUDE: a regex of tests to leave out (CI's sanitizer pass leaves out the slowest
+# end-to-end tests, whose C++ the other tests cover)
+ctest --output-on-failure -j"$(nproc)" --timeout 600 ${VRL_CTEST_EXCLUDE:+-E "$VRL_CTEST_EXCLUDE"}

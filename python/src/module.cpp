@@ -254,7 +254,8 @@ class PyObserver final : public experiment::RunObserver {
 // vrl learn's run, as apps/cli/cmd_learn.cpp builds it; returns nothing: the summary is the
 // summary.json it wrote, read by the Python side
 void learn(const std::string& config_path, const std::vector<std::string>& overrides,
-           const std::string& out, const std::string& init, bool force, py::object callback) {
+           const std::string& out, const std::string& init, bool force, py::object callback,
+           const std::string& command_line) {
   const auto config = load_config(config_path, overrides);
   auto env = experiment::make_env(config);
   if (force && !init.empty()) {
@@ -274,6 +275,7 @@ void learn(const std::string& config_path, const std::vector<std::string>& overr
   opt.observer = &observer;
   opt.stop = &observer.stop;
   opt.stop_now = &observer.stop_now;
+  opt.command_line = command_line;
   {
     py::gil_scoped_release release;
     experiment::run_learning(config, *env, opt);
@@ -396,7 +398,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("config", &EnvCore::config);
 
   m.def("learn", &learn, py::arg("config"), py::arg("overrides"), py::arg("out"), py::arg("init"),
-        py::arg("force"), py::arg("callback"));
+        py::arg("force"), py::arg("callback"), py::arg("command_line") = std::string());
 
   py::class_<PyModel>(m, "ModelCore")
       .def(py::init<const std::string&, const experiment::Config&>())

@@ -18,6 +18,12 @@ def assert_same_run(a, b):
     # summary.json too, but for the one field that is not reproducible
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
     assert sa.pop("wall_s") >= 0 and sb.pop("wall_s") >= 0
+    # and for where it ran: the same build and machine, but its own call and time
+    pa, pb = sa.pop("provenance"), sb.pop("provenance")
+    assert pa["command_line"].startswith("python: vrl.learn(") and pb["command_line"].startswith("/")
+    for p in (pa, pb):
+        del p["command_line"], p["utc_date"]
+    assert pa == pb
     assert sa == sb
 
 
@@ -47,8 +53,8 @@ def test_config_set_and_init_same_as_the_cli(tmp_path, vrl_bin):
         assert (py / "v" / f).read_bytes() == (cli / "v" / f).read_bytes(), f
     sa, sb = (json.loads((d / "v" / "summary.json").read_text()) for d in (py, cli))
     assert sa["init_model"]["units"] == sb["init_model"]["units"] > 0
-    assert {k: v for k, v in sa.items() if k not in ("wall_s", "init_model")} == \
-           {k: v for k, v in sb.items() if k not in ("wall_s", "init_model")}
+    assert {k: v for k, v in sa.items() if k not in ("wall_s", "init_model", "provenance")} == \
+           {k: v for k, v in sb.items() if k not in ("wall_s", "init_model", "provenance")}
 
 
 def test_init_from_the_same_model_same_files(tmp_path, vrl_bin, sim_run):

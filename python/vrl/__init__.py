@@ -50,7 +50,11 @@ def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None
     out = _os.fspath(out)
     if init:
         _warn_unconverged(init)
-    _core.learn(_path(config), over, out, init, bool(force), callback)
+    # summary.json's provenance names the call, as the CLI's names its command line
+    call = "vrl.learn(" + ", ".join(f"{k}={v!r}" for k, v in (("env", env), ("seed", seed), ("config", config),
+                                                              ("set", set), ("max_trials", max_trials),
+                                                              ("init", init), ("out", out)) if v is not None) + ")"
+    _core.learn(_path(config), over, out, init, bool(force), callback, "python: " + call)
     with open(_os.path.join(out, "summary.json"), encoding="utf-8") as f:
         return _json.load(f)
 
