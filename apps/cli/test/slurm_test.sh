@@ -4,7 +4,8 @@
 #            also a task that never reports, the --resume that mends it, and resuming across
 #            engines.
 #   cluster: a real one-node Slurm cluster on localhost (scripts/slurm-local.sh, as root);
-#            exits 77 (skipped) without root or without slurm-wlm and munge.
+#            exits 77 (skipped) without root, without slurm-wlm and munge, or when the
+#            daemons cannot start here (the reason is printed).
 set -euo pipefail
 mode=$1
 vrl=$(realpath "$2")
@@ -62,7 +63,14 @@ else
     echo "skipped: needs root, slurm-wlm and munge"; exit 77
   fi
   export VRL_SLURM_DIR=$tmp/cluster VRL_SLURM_PORT=$((20000 + $$ % 20000))
-  eval "$(bash "$here/../../../scripts/slurm-local.sh" start | grep '^SLURM_CONF=')"
+  # a machine where the daemons cannot run (no munge socket, a sandbox) skips, saying why; the
+  # engine itself is tested against the stand-ins above either way
+  if ! started=$(bash "$here/../../../scripts/slurm-local.sh" start 2>"$tmp/start.err"); then
+    echo "skipped: the local cluster did not start: $(cat "$tmp/start.err")"
+    tail -n 20 "$tmp"/cluster/logs/*.log 2>/dev/null || true
+    exit 77
+  fi
+  eval "$(grep '^SLURM_CONF=' <<<"$started")"
   export SLURM_CONF
   engine=(--engine slurm --slurm-poll 0.2)
 fi
