@@ -13,6 +13,9 @@
 
 namespace vrl::experiment {
 
+/// `s` as one word a POSIX shell reads back unchanged (quoted only when it needs to be).
+std::string shell_quote(const std::string& s);
+
 /// The arguments as one line a POSIX shell reads back into the same arguments.
 std::string command_line_text(int argc, const char* const* argv);
 

@@ -20,6 +20,7 @@
 #include "vrl/core/check.h"
 #include "vrl/core/cpus.h"
 #include "vrl/experiment/figures.h"
+#include "vrl/experiment/provenance.h"
 #include "vrl/learning/model_file.h"
 
 namespace vrl::experiment {
@@ -235,12 +236,6 @@ std::string last_lines(const fs::path& p, int n) {
   return out;
 }
 
-std::string sh_quote(const std::string& s) {
-  std::string q = "'";
-  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
 std::string self_program() {
   std::error_code ec;
   const auto p = fs::read_symlink("/proc/self/exe", ec);
@@ -307,8 +302,8 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
         "#SBATCH --cpus-per-task=1\n"
         "#SBATCH --output={}/logs/task-%a.log\n"
         "exec {} task --plan {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
-        sub.string(), pending.size() - 1, sub.string(), sh_quote(vrl),
-        sh_quote((sub / "plan.json").string()));
+        sub.string(), pending.size() - 1, sub.string(), shell_quote(vrl),
+        shell_quote((sub / "plan.json").string()));
     write_file_atomically(sub / "job.sh", script);
     std::vector<std::string> args = {"--parsable"};
     args.insert(args.end(), opt.slurm.sbatch_args.begin(), opt.slurm.sbatch_args.end());
@@ -419,6 +414,13 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
 }
 
 }  // namespace
+
+double median(std::vector<double> v) {
+  VRL_CHECK(!v.empty());
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 Engine parse_engine(const std::string& name) {
   if (name == "local") return Engine::local;

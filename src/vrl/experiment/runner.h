@@ -83,6 +83,10 @@ struct RunnerResult {
 /// --resume), or for bad options.
 RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& options);
 
+/// The median of the seeds' figures, as the tables give it (the mean of the middle two for an
+/// even count). `values` must not be empty.
+double median(std::vector<double> values);
+
 /// The stage's folder under a study or sweep's root.
 std::string stage_dir(const std::string& root, const std::string& chain, int seed,
                       const std::string& stage);

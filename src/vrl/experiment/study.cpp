@@ -22,13 +22,6 @@ namespace vrl::experiment {
 namespace fs = std::filesystem;
 namespace {
 
-double median(std::vector<double> v) {
-  VRL_CHECK(!v.empty());
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // what a study writes under its folder, for --force: its own files and its stages' run folders
 bool is_study_file(const fs::path& rel, bool is_folder) {
   std::vector<std::string> p;

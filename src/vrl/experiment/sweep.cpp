@@ -54,13 +54,6 @@ std::string value_text(const toml::node& n, const std::string& where) {
   throw core::InputError(fmt::format("{}: values must be numbers, booleans or strings", where));
 }
 
-double median(std::vector<double> v) {
-  VRL_CHECK(!v.empty());
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 bool is_number(const std::string& s, double* out) {
   try {
     std::size_t used = 0;
