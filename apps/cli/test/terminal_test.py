@@ -10,6 +10,7 @@
   init VRL      --init from a model whose run never met the stop rule warns
 """
 import fcntl
+import http.client
 import json
 import os
 import pty
@@ -100,15 +101,46 @@ def case_study(vrl, tmp):
 
 
 def start_paced(vrl, out_dir):
-    # a run held to 1/20 of real time, so that its first trial lasts far longer than the test
-    p = subprocess.Popen([vrl, "learn", "--env", "sim", "--view", "--view-speed", "0.05", "--quiet", "--out", out_dir],
+    """Starts a run held to 1/20 of real time, so that its first trial lasts far longer than the
+    test, and returns once its live view shows trial 1 past its first decision period: a signal
+    sent before the first trial begins rightly ends the run at once, with no trial to wait for."""
+    p = subprocess.Popen([vrl, "learn", "--env", "sim", "--view", "--view-port", "0", "--view-speed", "0.05",
+                          "--quiet", "--out", out_dir],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
-    end = time.time() + 30
-    while not os.path.exists(os.path.join(out_dir, "trials.csv")):  # written as the trials begin
-        if time.time() > end or p.poll() is not None:
-            p.kill()
-            fail("the paced run did not start")
-        time.sleep(0.02)
+    deadline = time.time() + 60
+
+    def give_up(why):
+        p.kill()
+        fail(f"the paced run did not start: {why}")
+
+    line = b""
+    while not line.endswith(b"\n"):
+        if time.time() > deadline or p.poll() is not None:
+            give_up("no 'view: URL' line")
+        r, _, _ = select.select([p.stdout], [], [], 0.1)
+        if r:
+            line += os.read(p.stdout.fileno(), 1)
+    m = re.match(r"view: http://([^:/]+):(\d+)", line.decode())
+    if not m:
+        give_up(f"unexpected first line {line!r}")
+    conn = http.client.HTTPConnection(m.group(1), int(m.group(2)), timeout=5)
+    conn.request("GET", "/api/stream")
+    resp = conn.getresponse()
+    # a sample of trial 1 past 0.15 s: the first decision's step is done, so the run can say
+    # how long the trial may take at its pace
+    while True:
+        if time.time() > deadline or p.poll() is not None:
+            give_up("its view never showed trial 1 under way")
+        try:
+            ev = resp.fp.readline()
+        except (TimeoutError, OSError):
+            continue
+        if not ev.startswith(b"data: "):
+            continue
+        frame = json.loads(ev[6:])
+        if any(s[0] == 1 and s[1] is not None and s[1] > 0.15 for pnl in frame.get("panels", []) for s in pnl["samples"]):
+            break
+    conn.close()
     return p
 
 
