@@ -44,6 +44,9 @@ find_package(mujoco REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(cppzmq REQUIRED)
+# SLEEF's deterministic scalar functions: the same bits on every CPU, FMA or not (core)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 
 # The Python module (python/), with Debian's interpreter unless told otherwise: the python3 first
 # on a PATH may be one without Debian's numpy and pybind11. Not in the sanitizer build: an ASan

@@ -2,9 +2,10 @@
 # Builds vrl for other instruction sets (x86-64-v3 with AVX2 and FMA, and this machine's native
 # one) beside the baseline build/, runs the same short learning runs with each, and fails unless
 # every run file is byte for byte the same. A second check runs the baseline binary with glibc's
-# FMA and AVX2 variants of libm switched off (GLIBC_TUNABLES), as on a CPU without them; it
-# reports a difference but fails only with --strict-libm (docs/performance.md: glibc's log and
-# tanh differ in their last bits between those variants, which vrl does not yet replace).
+# FMA and AVX2 variants of libm switched off (GLIBC_TUNABLES), as on a CPU without them: the sim
+# run, vrl's own arithmetic alone, must not change; a difference in the virtual or real run,
+# which go through MuJoCo's own calls to glibc's libm, is reported and fails only with
+# --strict-libm (docs/performance.md).
 # Usage: scripts/portability-check.sh [--strict-libm] [MARCH ...]   (default: x86-64-v3 native)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -63,11 +64,21 @@ for m in "${marches[@]}"; do
   fi
 done
 run_all "$base/bin/vrl" "$work/nofma" GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F
-if compare "$work/base" "$work/nofma" "libm without FMA/AVX2"; then
-  echo "portability: glibc's non-FMA libm gives the same run files"
+# run0 (sim) is vrl's own arithmetic alone and must not change; the virtual and real runs
+# also go through MuJoCo, whose own calls to glibc's sin, cos, exp ... vrl cannot replace
+mkdir -p "$work/base-sim" "$work/nofma-sim" "$work/base-mj" "$work/nofma-mj"
+ln -s "$work/base/run0" "$work/base-sim/run0"; ln -s "$work/nofma/run0" "$work/nofma-sim/run0"
+for i in 1 2; do ln -s "$work/base/run$i" "$work/base-mj/run$i"; ln -s "$work/nofma/run$i" "$work/nofma-mj/run$i"; done
+if compare "$work/base-sim" "$work/nofma-sim" "libm without FMA/AVX2, sim"; then
+  echo "portability: glibc's non-FMA libm gives the same sim run files (vrl's own arithmetic)"
+else
+  status=1
+fi
+if compare "$work/base-mj" "$work/nofma-mj" "libm without FMA/AVX2, with MuJoCo"; then
+  echo "portability: glibc's non-FMA libm gives the same virtual and real run files"
 elif [ $strict_libm = 1 ]; then
   status=1
 else
-  echo "portability: glibc's non-FMA libm gives other run files (known, see docs/performance.md)"
+  echo "portability: glibc's non-FMA libm gives other virtual or real run files (MuJoCo's own libm calls; docs/performance.md)"
 fi
 exit $status

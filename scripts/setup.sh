@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config ccache
   libeigen3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
-  libmujoco-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  libmujoco-dev libsleef-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
   python3 python3-zmq python3-protobuf chromium
   python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib

@@ -56,6 +56,19 @@ inline double portable_exp(double x) {
   return x != x ? x : y;
 }
 
+/// sin, cos, tan's inverses, log and tanh with the same bits on every CPU. glibc chooses its
+/// FMA or non-FMA variant of these at run time by the CPU, and the two differ in the last bit
+/// now and then, so that one seed gave other run files on a CPU without FMA. These call
+/// SLEEF's deterministic scalar functions (the "cinz" pure-C variants, no FMA, error within
+/// 1 ulp), which do not dispatch on the CPU. Domains and special values are C99's.
+double portable_sin(double x);
+double portable_cos(double x);
+double portable_atan(double x);
+double portable_atan2(double y, double x);
+double portable_acos(double x);
+double portable_log(double x);
+double portable_tanh(double x);
+
 /// Sum of n doubles in a fixed order that no compiler flag or vector width changes: eight
 /// running partial sums over the index modulo 8, added pairwise at the end.
 inline double portable_sum(const double* a, int n) {

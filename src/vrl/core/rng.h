@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "vrl/core/portable_math.h"
+
 namespace vrl::core {
 
 /// xoshiro256** seeded by splitmix64, with its own uniform and normal draws so that
@@ -45,7 +47,7 @@ class Rng {
       v = 2.0 * uniform() - 1.0;
       s = u * u + v * v;
     } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    const double f = std::sqrt(-2.0 * portable_log(s) / s);
     spare_ = v * f;
     has_spare_ = true;
     return u * f;

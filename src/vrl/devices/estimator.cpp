@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "vrl/core/portable_math.h"
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
 #include "vrl/core/units.h"
@@ -143,7 +144,7 @@ void PendulumEstimator::update(const TrackerFrame& frame) {
   if (stale()) window_.clear();
   missing_ = 0;
 
-  const double raw = std::atan2(-(tip.x_m - hand.x_m), tip.z_m - hand.z_m);
+  const double raw = core::portable_atan2(-(tip.x_m - hand.x_m), tip.z_m - hand.z_m);
   // unwrap against the previous point so that the fit never sees a 2 pi jump
   const double theta =
       window_.empty() ? raw

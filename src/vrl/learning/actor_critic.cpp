@@ -92,9 +92,9 @@ double actor_drive(const Model& m, const State& s, double* scratch) {
 
 double squash(Sigmoid g, double z) {
   switch (g) {
-    case Sigmoid::kTanh: return std::tanh(z);
-    case Sigmoid::kLogistic: return 2.0 / (1.0 + std::exp(-z)) - 1.0;
-    case Sigmoid::kAtan: return 2.0 / core::kPi * std::atan(core::kPi / 2.0 * z);
+    case Sigmoid::kTanh: return core::portable_tanh(z);
+    case Sigmoid::kLogistic: return 2.0 / (1.0 + core::portable_exp(-z)) - 1.0;
+    case Sigmoid::kAtan: return 2.0 / core::kPi * core::portable_atan(core::kPi / 2.0 * z);
   }
   VRL_CHECK(false);
 }

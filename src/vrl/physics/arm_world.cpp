@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "vrl/core/portable_math.h"
 #include "vrl/core/check.h"
 #include "vrl/core/units.h"
 
@@ -52,16 +53,16 @@ struct Planar {
   };
 
   Jac jac(double q1, double q2) const {
-    const double c1 = std::cos(q1), s1 = std::sin(q1);
-    const double c12 = std::cos(q1 + q2), s12 = std::sin(q1 + q2);
+    const double c1 = core::portable_cos(q1), s1 = core::portable_sin(q1);
+    const double c12 = core::portable_cos(q1 + q2), s12 = core::portable_sin(q1 + q2);
     return {l1 * c1 + l2 * c12, l2 * c12, -l1 * s1 - l2 * s12, -l2 * s12};
   }
 
   // velocity-product terms Jdot * qdot of the hand (x, z)
   std::array<double, 2> jdot_qdot(double q1, double q2, double v1, double v2) const {
     const double w = v1 + v2;
-    return {-l1 * std::sin(q1) * v1 * v1 - l2 * std::sin(q1 + q2) * w * w,
-            -l1 * std::cos(q1) * v1 * v1 - l2 * std::cos(q1 + q2) * w * w};
+    return {-l1 * core::portable_sin(q1) * v1 * v1 - l2 * core::portable_sin(q1 + q2) * w * w,
+            -l1 * core::portable_cos(q1) * v1 * v1 - l2 * core::portable_cos(q1 + q2) * w * w};
   }
 
   // elbow-up solution (q2 > 0); false when out of reach
@@ -69,15 +70,15 @@ struct Planar {
     const double dx = x - base_x, dz = z - base_z;
     const double c2 = (dx * dx + dz * dz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
     if (!(c2 >= -1.0 && c2 <= 1.0)) return false;
-    q2 = std::acos(c2);
-    const double a1 = std::atan2(dz, dx) + std::atan2(l2 * std::sin(q2), l1 + l2 * std::cos(q2));
+    q2 = core::portable_acos(c2);
+    const double a1 = core::portable_atan2(dz, dx) + core::portable_atan2(l2 * core::portable_sin(q2), l1 + l2 * core::portable_cos(q2));
     q1 = 0.5 * kPi - a1;
     return true;
   }
 
   // hand x reached at height dz above the shoulder with elbow angle q2, arm reaching forward
   double x_at_elbow(double q2, double dz) const {
-    const double r2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(q2);
+    const double r2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * core::portable_cos(q2);
     return base_x + std::sqrt(std::max(0.0, r2 - dz * dz));
   }
 };
@@ -336,7 +337,7 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   // byte-identical). d's geom arrays keep their size and go unused.
   if (geoms_are_inert(*m)) m->ngeom = 0;
   const double dz = p.hand_height_m - arm.base_z;
-  if (arm.l1 * arm.l1 + arm.l2 * arm.l2 + 2.0 * arm.l1 * arm.l2 * std::cos(kElbowMinRad) <=
+  if (arm.l1 * arm.l1 + arm.l2 * arm.l2 + 2.0 * arm.l1 * arm.l2 * core::portable_cos(kElbowMinRad) <=
       dz * dz) {
     throw InputError(
         fmt::format("physics: hand_height_m {} is out of the arm's reach", p.hand_height_m));

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "vrl/core/portable_math.h"
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
 #include "vrl/core/units.h"
@@ -32,7 +33,7 @@ PendulumState step(const PendulumParams& p, AngleIntegrator integrator, const Pe
   n.theta_dot_rad_s =
       (1.0 - p.alpha1) * s.theta_dot_rad_s +
       p.g_m_s2 * p.dt_s / p.length_m *
-          (std::sin(s.theta_rad) + x_ddot_m_s2 * std::cos(s.theta_rad) / p.g_m_s2);
+          (core::portable_sin(s.theta_rad) + x_ddot_m_s2 * core::portable_cos(s.theta_rad) / p.g_m_s2);
   const double rate =
       integrator == AngleIntegrator::kSemiImplicit ? n.theta_dot_rad_s : s.theta_dot_rad_s;
   n.theta_rad = s.theta_rad + p.dt_s * rate;

@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
 #include "vrl/core/rng.h"
+#include "vrl/core/units.h"
 
 namespace vrl::core {
 namespace {
@@ -43,6 +46,92 @@ TEST(PortableExp, ExactWhereExpIsExactAndEdgesAreIeee) {
   EXPECT_LE(ulps(portable_exp(709.7), std::exp(709.7)), 2.0);
   EXPECT_LE(ulps(portable_exp(-708.0), std::exp(-708.0)), 2.0);
   EXPECT_LE(ulps(portable_exp(1.0), std::exp(1.0)), 1.0);
+}
+
+// ulps between two finite doubles of either sign, measured at the larger magnitude
+double ulps_signed(double a, double b) {
+  if (a == b) return 0.0;
+  const double m = std::max(std::abs(a), std::abs(b));
+  return std::abs(a - b) / (std::nextafter(m, std::numeric_limits<double>::infinity()) - m);
+}
+
+TEST(PortableLibm, WithinTwoUlpOfGlibcWhereVrlCallsThem) {
+  Rng rng(11);
+  struct Case {
+    const char* name;
+    double (*ours)(double);
+    double (*theirs)(double);
+    double lo, hi;
+  };
+  const Case cases[] = {
+      {"sin", portable_sin, [](double x) { return std::sin(x); }, -10.0, 10.0},
+      {"cos", portable_cos, [](double x) { return std::cos(x); }, -10.0, 10.0},
+      {"atan", portable_atan, [](double x) { return std::atan(x); }, -50.0, 50.0},
+      {"acos", portable_acos, [](double x) { return std::acos(x); }, -1.0, 1.0},
+      {"log", portable_log, [](double x) { return std::log(x); }, 1e-300, 1.0},
+      {"tanh", portable_tanh, [](double x) { return std::tanh(x); }, -20.0, 20.0},
+  };
+  for (const auto& c : cases) {
+    double worst = 0.0;
+    for (int i = 0; i < 100000; ++i) {
+      const double x = c.lo + (c.hi - c.lo) * rng.uniform();
+      worst = std::max(worst, ulps_signed(c.ours(x), c.theirs(x)));
+    }
+    EXPECT_LE(worst, 2.0) << c.name;
+  }
+  double worst = 0.0;
+  for (int i = 0; i < 100000; ++i) {
+    const double y = rng.uniform() * 2.0 - 1.0, x = rng.uniform() * 2.0 - 1.0;
+    worst = std::max(worst, ulps_signed(portable_atan2(y, x), std::atan2(y, x)));
+  }
+  EXPECT_LE(worst, 2.0) << "atan2";
+}
+
+TEST(PortableLibm, KnownValuesAndC99Edges) {
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(portable_sin(0.0), 0.0);
+  EXPECT_EQ(portable_cos(0.0), 1.0);
+  EXPECT_LE(ulps_signed(portable_sin(kPi / 6.0), 0.5), 1.0);
+  EXPECT_EQ(portable_log(1.0), 0.0);
+  EXPECT_EQ(portable_log(0.0), -inf);
+  EXPECT_TRUE(std::isnan(portable_log(-1.0)));
+  EXPECT_LE(ulps_signed(portable_log(std::exp(1.0)), 1.0), 1.0);
+  EXPECT_EQ(portable_tanh(0.0), 0.0);
+  EXPECT_EQ(portable_tanh(inf), 1.0);
+  EXPECT_EQ(portable_tanh(-inf), -1.0);
+  EXPECT_LE(ulps_signed(portable_acos(-1.0), kPi), 1.0);
+  EXPECT_LE(ulps_signed(portable_atan(1.0), kPi / 4.0), 1.0);
+  // the estimator's pole angle lives in every quadrant
+  EXPECT_LE(ulps_signed(portable_atan2(1.0, -1.0), 3.0 * kPi / 4.0), 1.0);
+  EXPECT_LE(ulps_signed(portable_atan2(-1.0, -1.0), -3.0 * kPi / 4.0), 1.0);
+  EXPECT_EQ(portable_atan2(0.0, 1.0), 0.0);
+  for (double x : {0.1, 0.7, 3.0}) {
+    EXPECT_EQ(portable_tanh(-x), -portable_tanh(x));
+    EXPECT_EQ(portable_sin(-x), -portable_sin(x));
+    EXPECT_EQ(portable_cos(-x), portable_cos(x));
+  }
+}
+
+// The claim is "the same bits on every CPU": a checksum of each function over a fixed set of
+// inputs, taken on the machine that chose these functions (AMD EPYC, AVX-512), is checked on
+// whichever CPU runs the suite. A change of SLEEF's version that changed its results would
+// change every run file too, and must show here first.
+TEST(PortableLibm, TheSameBitsAsOnTheReferenceMachine) {
+  const auto hash = [](double (*f)(double), double lo, double hi) {
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the result bits
+    for (int i = 0; i <= 4096; ++i) {
+      const std::uint64_t b = std::bit_cast<std::uint64_t>(f(lo + (hi - lo) * i / 4096.0));
+      for (int k = 0; k < 8; ++k) h = (h ^ ((b >> (8 * k)) & 0xFF)) * 1099511628211ull;
+    }
+    return h;
+  };
+  EXPECT_EQ(hash(portable_sin, -7.0, 7.0), 0xc3d82d7b26d722e3ull) << "sin";
+  EXPECT_EQ(hash(portable_cos, -7.0, 7.0), 0x045c042da95e40deull) << "cos";
+  EXPECT_EQ(hash(portable_atan, -30.0, 30.0), 0xaec4f07e5f5999e3ull) << "atan";
+  EXPECT_EQ(hash(portable_acos, -1.0, 1.0), 0x5363957007c28c98ull) << "acos";
+  EXPECT_EQ(hash(portable_log, 1e-12, 1.0), 0x875212e36d716a3dull) << "log";
+  EXPECT_EQ(hash(portable_tanh, -20.0, 20.0), 0x32be5a6a7ab5bddbull) << "tanh";
+  EXPECT_EQ(hash([](double x) { return portable_atan2(x, 0.3 - x); }, -2.0, 2.0), 0x01bf7750f766cafaull) << "atan2";
 }
 
 TEST(PortableSum, RunsInTheDocumentedFixedOrder) {
