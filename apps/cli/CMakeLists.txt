@@ -1,5 +1,5 @@
 add_executable(vrl main.cpp progress.cpp stop.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
-  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp)
+  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp cmd_replay.cpp)
 target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
@@ -29,6 +29,9 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.task_bad_plan COMMAND ${expect} "task: the plan '.*unknown_key.toml' is not a vrl plan" $<TARGET_FILE:vrl> task --plan ${data}/unknown_key.toml --index 0)
   # --engine slurm against stand-ins for sbatch and squeue, then against a real one-node cluster
   # (scripts/slurm-local.sh; skipped without root or Slurm)
+  foreach(_case embedded networked crash damage)
+    add_test(NAME cli.replay.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/replay_test.sh ${_case} $<TARGET_FILE:vrl>)
+  endforeach()
   add_test(NAME cli.slurm_engine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh fake $<TARGET_FILE:vrl>)
   add_test(NAME cli.slurm_cluster COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh cluster $<TARGET_FILE:vrl>)
   set_tests_properties(cli.slurm_engine cli.slurm_cluster PROPERTIES TIMEOUT 300)

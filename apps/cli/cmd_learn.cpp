@@ -30,6 +30,7 @@ struct LearnArgs {
   std::string init;
   bool quiet = false;
   bool force = false;
+  bool record_io = false;
   viewer::ViewFlags view;
 };
 
@@ -65,6 +66,7 @@ int run_learn(const LearnArgs& a) {
   opt.stop = &g_stop;
   opt.stop_now = &g_stop_now;
   opt.command_line = g_command_line;
+  opt.record_io = a.record_io;
   // the live view and recording, built only when asked for
   viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
   const auto s = experiment::run_learning(config, *env, opt);
@@ -97,6 +99,9 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
                 "and refuses, removing nothing, if the folder holds any other file");
   add_view_flags(cmd, args->view, "", "serve a live view of the run (prints 'view: URL')",
                  "with --view, times real time (default 1; 0: unpaced)");
+  cmd->add_flag("--record-io", args->record_io,
+                "write io.vrlrec: every measurement the learner gets and every command it gives, with "
+                "times, for vrl replay");
   cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");
   cmd->add_option("--record-every", args->view.record_every, "with --record, keep the motion of every k-th trial (default 10)");
   out.push_back({cmd, [args] { return run_learn(*args); }});

@@ -45,6 +45,7 @@ struct NodeArgs {
   std::string out;
   std::string init;
   bool force = false;
+  bool record_io = false;
   bool out_claimed =
       false;  // vrl up claimed --out for this learner, and writes the nodes' logs there
   viewer::ViewFlags view;
@@ -149,6 +150,7 @@ int run_learner(const NodeArgs& a) {
     opt.stop = &g_stop;
     opt.stop_now = &g_stop_now;
     opt.command_line = g_command_line;
+    opt.record_io = a.record_io;
     // the live view (prints "view: URL", which vrl up passes on), built only with --view and
     // before connecting, so that an address in use is reported before any node is touched
     viewer::RunView view(view_flags, c, a.out, c.timing.control_dt_s, opt,
@@ -263,6 +265,7 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
                 "there first, and "
                 "refuses, removing nothing, if the folder holds any other file)");
   // vrl up has claimed --out already and writes the nodes' logs into it
+  cmd->add_flag("--record-io", a->record_io, "learner: write io.vrlrec for vrl replay");
   cmd->add_flag("--out-claimed", a->out_claimed)->group("");
   add_view_flags(
       cmd, a->view, "learner: ", "serve a live view of the run (prints 'view: URL')",

@@ -53,6 +53,7 @@ struct UpArgs {
   std::vector<std::string> external;
   bool quiet = false;
   bool force = false;
+  bool record_io = false;
   viewer::ViewFlags view;
 };
 
@@ -341,6 +342,7 @@ int run_up(const UpArgs& a) {
     learner->role = "learner";
     learner->args = {"node", "learner", "--out", a.out, "--out-claimed"};
     if (!a.init.empty()) learner->args.insert(learner->args.end(), {"--init", a.init});
+    if (a.record_io) learner->args.push_back("--record-io");
     for (const auto& n : nodes) {
       learner->args.push_back("--" + n->role);
       learner->args.push_back(n->endpoint);
@@ -475,6 +477,9 @@ void add_up_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--external", a->external,
                   "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
   cmd->add_flag("--quiet", a->quiet, "no status line");
+  cmd->add_flag("--record-io", a->record_io,
+                "the learner writes io.vrlrec: every measurement it gets and every command it gives, "
+                "with times, for vrl replay");
   cmd->add_flag("--force", a->force,
                 "replace the run in a non-empty --out (removes the files a run writes there first, "
                 "and refuses, "

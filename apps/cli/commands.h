@@ -49,5 +49,6 @@ void add_keygen_command(CLI::App& app, std::vector<Command>& out);
 void add_view_command(CLI::App& app, std::vector<Command>& out);
 void add_sweep_command(CLI::App& app, std::vector<Command>& out);
 void add_task_command(CLI::App& app, std::vector<Command>& out);
+void add_replay_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

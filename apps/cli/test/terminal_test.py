@@ -5,7 +5,7 @@
   study VRL     vrl study's line fits it too and counts k of n stages with an ETA; capped
                 results are marked "(cap)" on stdout
   sigint VRL    Ctrl-C on a paced run says how long the trial may take; a second Ctrl-C ends
-                it now, the trial void and every file whole
+                it now, the trial void and every file whole (and its record replays the same)
   sigterm VRL   the same for SIGTERM, which does not speak of Ctrl-C
   init VRL      --init from a model whose run never met the stop rule warns
 """
@@ -105,7 +105,7 @@ def start_paced(vrl, out_dir):
     test, and returns once its live view shows trial 1 past its first decision period: a signal
     sent before the first trial begins rightly ends the run at once, with no trial to wait for."""
     p = subprocess.Popen([vrl, "learn", "--env", "sim", "--view", "--view-port", "0", "--view-speed", "0.05",
-                          "--quiet", "--out", out_dir],
+                          "--quiet", "--record-io", "--out", out_dir],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
     deadline = time.time() + 60
 
@@ -199,6 +199,11 @@ def check_two_stage_stop(vrl, tmp, sig):
         fail("trace.csv has the void trial's motion")
     if open(os.path.join(out_dir, "model.vrlm"), "rb").read(8) != b"VRLMODEL":
         fail("model.vrlm is not a model file")
+    # the record marks the trial void, and a replay voids it too: the same files
+    r = subprocess.run([vrl, "replay", out_dir, "--out", out_dir + "-replay", "--quiet"], capture_output=True,
+                       text=True, timeout=60)
+    if r.returncode != 0 or r.stdout.count("byte for byte the recorded run's") != 3:
+        fail(f"the replay of the interrupted run (exit {r.returncode}): {r.stdout}{r.stderr}")
 
 
 def case_sigint(vrl, tmp):

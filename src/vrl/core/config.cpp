@@ -222,6 +222,16 @@ toml::table parse_toml_file(const std::string& path) {
   }
 }
 
+toml::table parse_toml_text(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", source, where.line, where.column,
+                                 e.description()));
+  }
+}
+
 void apply_override(toml::table& root, std::string_view assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string_view::npos || eq == 0) {

@@ -62,6 +62,8 @@ class TomlWriter {
 
 /// Parses a TOML file; throws InputError with the file name, line and column on a syntax error.
 toml::table parse_toml_file(const std::string& path);
+/// The same for TOML text; `source` names it in messages.
+toml::table parse_toml_text(std::string_view text, const std::string& source);
 
 /// Applies one `key=value` override (value in TOML syntax; a bare word is taken as a string).
 /// Throws InputError when the text has no '=' or the value cannot be parsed.

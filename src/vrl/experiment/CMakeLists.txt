@@ -1,4 +1,4 @@
-add_library(vrl_experiment config.cpp figures.cpp learn.cpp provenance.cpp runner.cpp study.cpp sweep.cpp)
+add_library(vrl_experiment config.cpp figures.cpp learn.cpp provenance.cpp replay.cpp runner.cpp study.cpp sweep.cpp)
 add_library(vrl::experiment ALIAS vrl_experiment)
 target_link_libraries(vrl_experiment PUBLIC vrl::envs vrl::learning nlohmann_json::nlohmann_json Threads::Threads)
 

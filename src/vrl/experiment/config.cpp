@@ -75,6 +75,16 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   return c;
 }
 
+Config config_from_text(const std::string& toml_text, const std::string& source) {
+  const toml::table table = core::parse_toml_text(toml_text, source);
+  Config c;
+  core::TomlReader reader(table, source);
+  visit(reader, c);
+  reader.reject_unknown_keys();
+  validate(c);
+  return c;
+}
+
 std::string to_toml(const Config& c) {
   core::TomlWriter writer;
   Config copy = c;  // the hardware visitors take non-const structs

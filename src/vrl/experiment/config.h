@@ -157,6 +157,10 @@ void validate(const Config& c);
 /// Rejects unknown keys, wrong types and out-of-range values with a message naming them.
 Config load_config(const std::string& path, const std::vector<std::string>& overrides);
 
+/// The same for a config's TOML text (a run's config.toml, as a record stores it); `source`
+/// names it in messages.
+Config config_from_text(const std::string& toml_text, const std::string& source);
+
 /// The config as TOML text, every field written, so a run can be repeated from it.
 std::string to_toml(const Config& c);
 

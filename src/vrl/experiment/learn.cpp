@@ -12,10 +12,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <optional>
 #include <vector>
 
 #include "vrl/core/check.h"
 #include "vrl/core/units.h"
+#include "vrl/envs/io_record.h"
 #include "vrl/experiment/provenance.h"
 #include "vrl/learning/model_file.h"
 
@@ -216,7 +219,7 @@ bool is_run_file(const fs::path& rel, bool is_folder) {
   std::string base = name;
   if (base.size() > 4 && base.ends_with(".tmp")) base.resize(base.size() - 4);
   for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "trace.csv", "summary.json", "replay.csv",
-                        "replay_trials.csv", "events.log", "net.json", "timing.csv", ".vrl-write-test"}) {
+                        "replay_trials.csv", "events.log", "net.json", "timing.csv", kIoRecordFile, ".vrl-write-test"}) {
     if (base == f) return true;
   }
   return false;
@@ -277,7 +280,7 @@ std::unique_ptr<envs::Env> make_env(const Config& c) {
   throw core::InputError(fmt::format("environment '{}' is not available in this build", c.run.env));
 }
 
-RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& options) {
+RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path dir = options.out_dir;
   prepare_out_dir(dir);
@@ -285,12 +288,22 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   // the initial model and where it came from
   learning::Model initial;
   nlohmann::json init_record = nullptr;
-  if (!options.init_model.empty()) {
+  std::string init_bytes;  // the file whole, for a record
+  if (options.initial != nullptr) {
+    initial = options.initial->model;
+    init_record = options.initial->record;
+  } else if (!options.init_model.empty()) {
     auto loaded = learning::load_model(options.init_model);
     initial = std::move(loaded.model);
     init_record = {{"path", options.init_model},
                    {"units", initial.size()},
                    {"provenance", loaded.header.value("provenance", nlohmann::json::object())}};
+    if (options.record_io) {
+      std::ifstream f(options.init_model, std::ios::binary);
+      init_bytes.assign(std::istreambuf_iterator<char>(f), {});
+      // the bytes a replay will use must be the model just read
+      learning::parse_model(init_bytes, options.init_model);
+    }
   }
   learning::ActorCritic learner(c.learner, std::move(initial));
 
@@ -309,6 +322,25 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   core::Rng master(static_cast<std::uint64_t>(c.run.seed));
   core::Rng env_rng = master.split();
   core::Rng learner_rng = master.split();
+
+  // with record_io the learner meets the world through a recorder
+  std::optional<envs::RecordingEnv> recorder;
+  if (options.record_io) {
+    envs::IoRecordHeader h;
+    h.env_name = std::string(world.name());
+    h.control_dt_s = world.control_dt_s();
+    h.control_steps_per_decision = world.control_steps_per_decision();
+    const std::string toml = to_toml(c);
+    h.meta = nlohmann::json{{"format", "vrl-io/1"},
+                            {"config_toml", toml},
+                            {"config_hash", config_hash(toml)},
+                            {"init_model", init_record},
+                            {"provenance", provenance_json(options.command_line)}}
+                 .dump();
+    h.attachment = init_bytes;
+    recorder.emplace(world, dir / kIoRecordFile, std::move(h));
+  }
+  envs::Env& env = recorder ? static_cast<envs::Env&>(*recorder) : world;
 
   const double dt = env.control_dt_s();
   TraceRecorder trace(static_cast<std::size_t>(c.run.trace_seconds / dt + 0.5), options.control_observer);
@@ -383,6 +415,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     if (voided) {
       sum.interrupted = true;
       trace.void_trial();
+      if (recorder) recorder->void_trial();
       break;
     }
     if (!failed && !fault) learner.end_time_limit();
@@ -397,6 +430,7 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
     trials_csv.append(fmt::format("{},{},{:.2f},{},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
                                   rec.units_critic, rec.units_actor, rec.success ? 1 : 0,
                                   fault ? "fault" : (failed ? "failure" : "success")));
+    if (recorder) recorder->end_trial();
 
     sum.trials = trial;
     sum.steps += steps;
@@ -424,11 +458,13 @@ RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& optio
   }
 
   trials_csv.close();
+  if (recorder) recorder->close();
   learning::save_model(voided ? before_trial : learner.model(), provenance(sum), (dir / "model.vrlm").string());
   write_file_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   auto summary = sum.to_json(c, init_record);
   summary["provenance"] = provenance_json(options.command_line);
+  for (const auto& [k, v] : options.summary_extra.items()) summary[k] = v;
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   return sum;
 }

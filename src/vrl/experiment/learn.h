@@ -63,9 +63,26 @@ class RunObserver {
   virtual void on_stop_pending(int /*trial*/, double /*wall_s_left*/) {}
 };
 
+/// A model to continue from, already read: what a record holds (vrl replay).
+struct InitialModel {
+  learning::Model model;
+  nlohmann::json record;  ///< as summary.json and the model's provenance name it ("init_model")
+};
+
+/// The file a run with RunOptions::record_io writes into its folder.
+inline constexpr const char* kIoRecordFile = "io.vrlrec";
+
 struct RunOptions {
   std::string out_dir;            ///< where the run's files go; created if absent
   std::string init_model;         ///< model file to continue from; empty for a fresh learner
+  /// Takes the place of init_model when set (a replay's initial model comes from its record).
+  std::shared_ptr<const InitialModel> initial;
+  /// Writes io.vrlrec: every measurement that enters the learner and every command that leaves
+  /// it, with times, and the config and initial model, so that `vrl replay` can run the
+  /// learner again on it (envs/io_record.h).
+  bool record_io = false;
+  /// Merged into summary.json (a replay says there what it replayed).
+  nlohmann::json summary_extra = nlohmann::json::object();
   RunObserver* observer = nullptr;
   envs::ControlObserver* control_observer = nullptr;  ///< every control period (live view)
   const std::atomic<bool>* stop = nullptr;            ///< set asynchronously to end the run after this trial

@@ -19,6 +19,8 @@ namespace {
 static_assert(std::endian::native == std::endian::little, "the model format is little-endian");
 
 constexpr char kMagic[8] = {'V', 'R', 'L', 'M', 'O', 'D', 'E', 'L'};
+// 10^7 units of 6 doubles, the most parse_model accepts, and the header
+constexpr std::uintmax_t kMaxFileBytes = 10'000'000ull * 6 * sizeof(double) + (64u << 20);
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -136,16 +138,26 @@ LoadedModel load_model(const std::string& path) {
   const std::uintmax_t size = fs::file_size(path, ec);
   std::ifstream f(path, std::ios::binary);
   if (ec || !f) throw fail("cannot open");
-  // the fixed part and the header first, so that the file's size is checked before its data is read
-  const auto read = [&](std::string& into, std::size_t n) {
-    const std::size_t had = into.size();
-    into.resize(had + n);
-    f.read(into.data() + had, static_cast<std::streamsize>(n));
-    into.resize(had + static_cast<std::size_t>(f.gcount()));
-  };
-  std::string in;
-  read(in, 16);
+  // the magic first, so that a large file of another kind is not read whole
+  std::string in(16, '\0');
+  f.read(in.data(), 16);
+  in.resize(static_cast<std::size_t>(f.gcount()));
   if (in.size() < 16 || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw fail("not a vrl model file (bad magic)");
+  }
+  if (size > kMaxFileBytes) throw fail(fmt::format("implausibly large ({} bytes)", size));
+  in.resize(static_cast<std::size_t>(size));
+  f.read(in.data() + 16, static_cast<std::streamsize>(size - 16));
+  in.resize(16 + static_cast<std::size_t>(f.gcount()));
+  return parse_model(in, path);
+}
+
+LoadedModel parse_model(const std::string& in, const std::string& name) {
+  const auto fail = [&](const std::string& why) -> core::InputError {
+    return core::InputError(fmt::format("model file '{}': {}", name, why));
+  };
+  const std::size_t size = in.size();
+  if (size < 16 || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0) {
     throw fail("not a vrl model file (bad magic)");
   }
   std::size_t at = 8;
@@ -156,8 +168,6 @@ LoadedModel load_model(const std::string& path) {
   }
   const auto hlen = get<std::uint32_t>(in, at);
   if (size < at + hlen + 8) throw fail("truncated inside the header");
-  read(in, hlen);
-  if (in.size() < at + hlen) throw fail("truncated inside the header");
   nlohmann::json header;
   try {
     header = nlohmann::json::parse(in.substr(at, hlen));
@@ -176,10 +186,6 @@ LoadedModel load_model(const std::string& path) {
     throw fail(fmt::format("truncated: {} units need {} bytes, the file has {}", K, need, size));
   }
   if (size > need) throw fail(fmt::format("{} unexpected bytes after the data", size - need));
-  read(in, need - in.size());
-  if (in.size() != need) {
-    throw fail(fmt::format("truncated: {} units need {} bytes, the file has {}", K, need, in.size()));
-  }
   std::size_t sum_at = need - 8;
   if (get<std::uint64_t>(in, sum_at) != fnv1a(in.data(), need - 8)) {
     throw fail("corrupted: checksum mismatch");

@@ -32,4 +32,8 @@ struct LoadedModel {
 /// that is not a vrl model, another format version, a truncated or corrupted file.
 LoadedModel load_model(const std::string& path);
 
+/// The same checks on a model file's bytes held in memory (a record stores the initial model
+/// whole); `name` names them in messages.
+LoadedModel parse_model(const std::string& bytes, const std::string& name);
+
 }  // namespace vrl::learning

@@ -1,0 +1,65 @@
+#include "vrl/experiment/replay.h"
+
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "vrl/core/check.h"
+#include "vrl/envs/io_record.h"
+#include "vrl/learning/model_file.h"
+
+namespace vrl::experiment {
+
+ReplayResult replay_run(const std::filesystem::path& record, RunOptions options,
+                        const std::atomic<bool>* user_stop,
+                        const std::atomic<bool>* user_stop_now) {
+  envs::ReplayEnv env(record);
+  const auto& h = env.header();
+  const auto fail = [&](const std::string& why) {
+    return core::InputError(fmt::format("record '{}': {}", record.string(), why));
+  };
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(h.meta);
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(std::string("its description is not JSON: ") + e.what());
+  }
+  if (!meta.is_object() || meta.value("format", "") != "vrl-io/1" ||
+      !meta.contains("config_toml") || !meta["config_toml"].is_string()) {
+    throw fail("its description is not a vrl run's (format vrl-io/1 with the run's config)");
+  }
+  const std::string toml = meta["config_toml"].get<std::string>();
+  const Config c = config_from_text(toml, record.string() + " (its config)");
+  // the config as this vrl reads and writes it must be the recorded one, or the learner differs
+  if (to_toml(c) != toml) throw fail("its config does not read back the same in this vrl version");
+  if (c.run.env != h.env_name) {
+    throw fail(fmt::format("its config's run.env is \"{}\", its environment \"{}\"", c.run.env,
+                           h.env_name));
+  }
+  auto initial = std::make_shared<InitialModel>();
+  initial->record = meta.value("init_model", nlohmann::json(nullptr));
+  if (!h.attachment.empty()) {
+    initial->model =
+        learning::parse_model(h.attachment, record.string() + " (its initial model)").model;
+  } else if (!initial->record.is_null()) {
+    throw fail("it names an initial model but does not hold it");
+  }
+  env.pass_user_stop(user_stop, user_stop_now);
+  options.initial = initial;
+  options.init_model.clear();
+  options.record_io = false;
+  options.stop = env.stop();
+  options.stop_now = env.stop_now();
+  options.summary_extra["replay"] = {
+      {"record", record.string()},
+      {"recorded_trials", env.trials()},
+      {"torn", env.torn().empty() ? nlohmann::json(nullptr) : nlohmann::json(env.torn())},
+      {"recorded_provenance", meta.value("provenance", nlohmann::json(nullptr))}};
+  ReplayResult r;
+  r.recorded_trials = env.trials();
+  r.torn = env.torn();
+  r.summary = run_learning(c, env, options);
+  return r;
+}
+
+}  // namespace vrl::experiment
