@@ -7,7 +7,7 @@ add_custom_target(vrl_build_info_gen
   BYPRODUCTS ${VRL_BUILD_INFO_CPP}
   COMMENT "vrl version from git describe" VERBATIM)
 
-add_library(vrl_core units.cpp config.cpp cpus.cpp portable_math.cpp ${VRL_BUILD_INFO_CPP})
+add_library(vrl_core units.cpp config.cpp cpus.cpp files.cpp portable_math.cpp ${VRL_BUILD_INFO_CPP})
 add_library(vrl::core ALIAS vrl_core)
 add_dependencies(vrl_core vrl_build_info_gen)
 target_include_directories(vrl_core PUBLIC ${PROJECT_SOURCE_DIR}/src)

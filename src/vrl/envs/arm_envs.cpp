@@ -42,7 +42,8 @@ ArmEnvBase::ArmEnvBase(const TaskParams& task, const TimingParams& timing, const
       world_((validate(task, timing), validate(hw, timing), arm_params(hw, timing, with_pole))),
       steps_per_decision_(core::steps_per(timing.control_dt_s, timing.decision_dt_s)),
       physics_per_control_(core::steps_per(timing.physics_dt_s, timing.control_dt_s)),
-      sensor_rng_(sensor_seed(run_seed)) {
+      sensor_rng_(sensor_seed(run_seed)),
+      plan_(task.planner.move_duration_s) {
   const double reach = std::min(-world_.hand_x_min_m(), world_.hand_x_max_m());
   if (task.failure.x_max_m > reach) {
     throw core::InputError("config: failure.x_max_m (" + std::to_string(task.failure.x_max_m) +
@@ -54,8 +55,7 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
   const double theta0 = core::deg_to_rad(task_.theta0_std_deg) * rng.normal();
   world_.reset(0.0, theta0);
   world_.command_hand(0.0);
-  move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, task_.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
+  plan_.reset();
   fault_.clear();
   begin(theta0, rng);
   // the sensors run on the held pose before release, so the first estimate is valid
@@ -78,29 +78,26 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
 
 StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
   StepResult r;
-  // never command the arm from an invalid measurement or a non-finite action
-  if (!obs_valid_ || !std::isfinite(u_m)) {
-    fault_ = !obs_valid_ ? "measurement invalid before the decision" : "action is not finite";
+  if (const char* why = refuse_decision(obs_valid_, u_m)) {
+    fault_ = why;
     r.status = StepStatus::kFault;
     r.obs = obs_;
     return r;
   }
-  const auto start = move_.at(t_in_move_s_);
-  move_ = robot::MinJerkMove(start, start.x_m + u_m, task_.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
+  plan_.decide(u_m);
   const double dt = timing_.control_dt_s;
   const double h = timing_.physics_dt_s;
   for (int i = 0; i < steps_per_decision_; ++i) {
     // the controller interpolates linearly between 20 ms set points: from the plan now to the
     // plan at the end of the period (a quadratic extrapolation would overshoot each move)
-    const auto sp = move_.at(t_in_move_s_);
-    const double x_next = move_.at(t_in_move_s_ + dt).x_m;
+    const auto sp = plan_.at();
+    const double x_next = plan_.at(dt).x_m;
     world_.command_hand(sp.x_m, (x_next - sp.x_m) / dt, 0.0);
     for (int k = 0; k < physics_per_control_; ++k) {
       world_.step(h);
       sense(t_s_ + (k + 1) * h, sensor_rng_);
     }
-    t_in_move_s_ += dt;
+    plan_.advance(dt);
     t_s_ += dt;
     double x_meas = 0.0;
     obs_valid_ = measure(t_s_, obs_, x_meas);

@@ -67,8 +67,7 @@ class ArmEnvBase : public Env {
   core::Rng sensor_rng_;
 
  private:
-  robot::MinJerkMove move_;
-  double t_in_move_s_ = 0.0;
+  robot::HandPlanner plan_;
   Observation obs_;
   bool obs_valid_ = false;
   std::string fault_;

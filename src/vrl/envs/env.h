@@ -1,6 +1,7 @@
 #pragma once
 // One seeded reset/step interface over every composition of robot, device and task.
 
+#include <cmath>
 #include <cstdint>
 #include <string_view>
 
@@ -54,6 +55,15 @@ struct TimingParams {
 
 /// Throws core::InputError when the periods do not divide exactly.
 void validate(const TimingParams& t);
+
+/// Why a decision must not reach the arm: the measurement it was made from is invalid, or the
+/// action is not finite. Null when it may. Every environment asks this before it moves, so that
+/// a robot command is never made from stale or invalid data.
+inline const char* refuse_decision(bool measurement_valid, double u_m) {
+  if (!measurement_valid) return "measurement invalid before the decision";
+  if (!std::isfinite(u_m)) return "action is not finite";
+  return nullptr;
+}
 
 /// A learning environment. The time limit is the caller's: the environment only reports
 /// failures, so that a time-limit end is never mistaken for one.

@@ -60,7 +60,7 @@ void validate(const TaskParams& p, const TimingParams& t) {
 }
 
 SimEnv::SimEnv(const TaskParams& task, const TimingParams& timing)
-    : task_(task), timing_(timing) {
+    : task_(task), timing_(timing), plan_(task.planner.move_duration_s) {
   validate(task, timing);
   integrator_ = tasks::parse_integrator(task.pendulum.integrator);
   sampling_ = parse_accel_sampling(task.accel_sampling);
@@ -68,14 +68,13 @@ SimEnv::SimEnv(const TaskParams& task, const TimingParams& timing)
 }
 
 Observation SimEnv::observe() const {
-  const auto hand = move_.at(t_in_move_s_);
+  const auto hand = plan_.at();
   return {pendulum_.theta_rad, pendulum_.theta_dot_rad_s, hand.x_m, hand.xdot_m_s};
 }
 
 Observation SimEnv::reset(core::Rng& rng) {
   arm_.activate(0.0);
-  move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, task_.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
+  plan_.reset();
   t_s_ = 0.0;
   seq_ = 0;
   pendulum_ = {core::deg_to_rad(task_.theta0_std_deg) * rng.normal(), 0.0};
@@ -84,23 +83,20 @@ Observation SimEnv::reset(core::Rng& rng) {
 
 StepResult SimEnv::step(double u_m, core::Rng& /*rng*/) {
   // a new move from where the plan is now, by u, over the move duration
-  const auto start = move_.at(t_in_move_s_);
-  move_ = robot::MinJerkMove(start, start.x_m + u_m, task_.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
+  plan_.decide(u_m);
   StepResult r;
   const double dt = timing_.control_dt_s;
   for (int i = 0; i < steps_per_decision_; ++i) {
-    const double t0 = t_in_move_s_, t1 = t0 + dt;
     const double xddot =
-        sampling_ == AccelSampling::kMean ? move_.mean_acceleration(t0, t1) : move_.at(t0).xddot_m_s2;
+        sampling_ == AccelSampling::kMean ? plan_.mean_acceleration(0.0, dt) : plan_.at().xddot_m_s2;
     pendulum_ = tasks::step(task_.pendulum, integrator_, pendulum_, xddot);
-    t_in_move_s_ = t1;
+    plan_.advance(dt);
     t_s_ += dt;
-    arm_.command({t_s_, ++seq_, move_.at(t1)});
+    arm_.command({t_s_, ++seq_, plan_.at()});
     const auto hand = arm_.measure();
     ++r.control_steps;
     if (observer_ != nullptr) {
-      observer_->on_control_step({t_s_, move_.at(t1).x_m, hand.hand.x_m, pendulum_.theta_rad});
+      observer_->on_control_step({t_s_, plan_.at().x_m, hand.hand.x_m, pendulum_.theta_rad});
     }
     if (tasks::failed(task_.failure, pendulum_.theta_rad, hand.hand.x_m)) {
       r.status = StepStatus::kFailed;

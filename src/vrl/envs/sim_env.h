@@ -52,8 +52,7 @@ class SimEnv final : public Env {
   AccelSampling sampling_;
   int steps_per_decision_;
   robot::IdealArm arm_;
-  robot::MinJerkMove move_;
-  double t_in_move_s_ = 0.0;
+  robot::HandPlanner plan_;
   double t_s_ = 0.0;
   std::uint64_t seq_ = 0;
   tasks::PendulumState pendulum_;

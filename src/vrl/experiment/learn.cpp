@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 #include "vrl/core/units.h"
 #include "vrl/envs/io_record.h"
 #include "vrl/experiment/provenance.h"
@@ -26,20 +27,7 @@ namespace vrl::experiment {
 namespace fs = std::filesystem;
 namespace {
 
-// every byte of `data` to fd; false with errno set when a write fails
-bool write_all(int fd, const char* data, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd, data, n);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) {
-      if (w == 0) errno = EIO;
-      return false;
-    }
-    data += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
-}
+using core::write_all;
 
 std::string os_error() { return std::strerror(errno); }
 
@@ -135,23 +123,6 @@ learning::State to_state(const envs::Observation& o) {
 }
 
 }  // namespace
-
-void write_file_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw core::InputError(fmt::format("cannot write '{}': {}", path.string(), os_error()));
-  const bool written = write_all(fd, text.data(), text.size());
-  std::string why = written ? "" : os_error();
-  if (::close(fd) != 0 && written) why = os_error();
-  std::error_code ec;
-  if (why.empty()) {
-    fs::rename(tmp, path, ec);
-    if (!ec) return;
-    why = "cannot rename it into place: " + ec.message();
-  }
-  fs::remove(tmp, ec);
-  throw core::InputError(fmt::format("writing '{}' failed: {}", path.string(), why));
-}
 
 std::string config_hash(const std::string& toml_text) {
   std::uint64_t h = 1469598103934665603ULL;  // FNV-1a, 64 bits

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vrl/core/files.h"
 #include "vrl/envs/env.h"
 #include "vrl/experiment/config.h"
 #include "vrl/learning/actor_critic.h"
@@ -97,10 +98,8 @@ struct RunOptions {
 /// The hash that summary.json records of its run's config.toml text: "fnv1a64:" and 16 hex digits.
 std::string config_hash(const std::string& toml_text);
 
-/// Writes `text` to `path` whole or not at all (to path.tmp, then renamed over it). Throws
-/// core::InputError naming the file when a write, the close or the rename fails; the old file
-/// is then intact and no temporary is left.
-void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+/// core::write_file_atomically, which every run file is written with.
+using core::write_file_atomically;
 
 /// Makes `dir` ready for a new run's files, so that two runs never mix in one folder. A folder
 /// that is absent or empty is used (and created). One that holds anything is refused, its

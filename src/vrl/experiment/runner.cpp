@@ -506,12 +506,8 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
     chain.seed = jc.at("seed").get<int>();
     chain.stages = jc.at("stages").get<std::vector<std::string>>();
     // the config travels as TOML, read back as a config file is
-    const fs::path tmp =
-        fs::path(plan_path).parent_path() / fmt::format("status/config-{}.toml.tmp", index);
-    write_file_atomically(tmp, jc.at("config").get<std::string>());
-    chain.config = load_config(tmp.string(), {});
-    std::error_code ec;
-    fs::remove(tmp, ec);
+    chain.config = config_from_text(jc.at("config").get<std::string>(),
+                                    fmt::format("{} (chain {}'s config)", plan_path, index));
   } catch (const nlohmann::json::exception& e) {
     throw core::InputError(
         fmt::format("task: chain {} of '{}' is malformed: {}", index, plan_path, e.what()));

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 
 namespace vrl::learning {
 namespace {
@@ -73,21 +74,7 @@ void save_model(const Model& model, const nlohmann::json& provenance, const std:
   for (double x : model.w) put(out, x);
   put(out, fnv1a(out.data(), out.size()));
 
-  const std::string tmp = path + ".tmp";
-  std::error_code ec;
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw core::InputError(fmt::format("cannot write model file '{}'", tmp));
-    f.write(out.data(), static_cast<std::streamsize>(out.size()));
-    f.close();  // the last bytes reach the file here, so the close is checked too
-    if (!f) {
-      const std::string why = std::strerror(errno);
-      std::filesystem::remove(tmp, ec);  // no half-written temporary left behind
-      throw core::InputError(fmt::format("writing model file '{}' failed: {}", path, why));
-    }
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw core::InputError(fmt::format("cannot move model file into '{}': {}", path, ec.message()));
+  core::write_file_atomically(path, out);
 }
 
 namespace {

@@ -49,7 +49,8 @@ RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
     : c_(c),
       options_(options),
       config_toml_(experiment::to_toml(c)),
-      steps_per_decision_(core::steps_per(c.timing.control_dt_s, c.timing.decision_dt_s)) {
+      steps_per_decision_(core::steps_per(c.timing.control_dt_s, c.timing.decision_dt_s)),
+      plan_(c.task.planner.move_duration_s) {
   experiment::validate(c_);
   validate(c_.net);
   realtime_ = c_.net.clock == "realtime";
@@ -447,8 +448,7 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
   last_stream_seq_ = last_reading_seq_ = 0;
   last_stream_t_s_ = last_reading_t_s_ = 0.0;
   stream_entries_ = 0;
-  move_ = robot::MinJerkMove({0.0, 0.0, 0.0}, 0.0, c_.task.planner.move_duration_s);
-  t_in_move_s_ = 0.0;
+  plan_.reset();
   period_ = 0;
   // the sensors run on the held pose before release, so the first estimate is valid
   const double dt = c_.timing.control_dt_s;
@@ -482,13 +482,13 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
 bool RemoteEnv::control_period(double late_s, PeriodOut& out) {
   // the same linear interpolation between 20 ms set points as the embedded environment
   const double dt = c_.timing.control_dt_s;
-  const auto sp = move_.at(t_in_move_s_);
-  const double x_next = move_.at(t_in_move_s_ + dt).x_m;
+  const auto sp = plan_.at();
+  const double x_next = plan_.at(dt).x_m;
   const double t_sent = monotonic_s();
   const double stamp_before = obs_stamp_s_;
   double x_meas = 0.0;
   const bool ok = period(++period_, t_s_, t_s_ + dt, false, sp.x_m, (x_next - sp.x_m) / dt, x_meas);
-  t_in_move_s_ += dt;
+  plan_.advance(dt);
   t_s_ += dt;
   out = {ok, obs_valid_, obs_, t_s_, sp.x_m, x_meas};
   if (!realtime_) return ok;
@@ -546,9 +546,7 @@ void RemoteEnv::start_loop() {
       }
       if (k % steps_per_decision_ == 0) {
         if (fresh) {
-          const auto start = move_.at(t_in_move_s_);
-          move_ = robot::MinJerkMove(start, start.x_m + u, c_.task.planner.move_duration_s);
-          t_in_move_s_ = 0.0;
+          plan_.decide(u);
         } else if (k > 0 || trial_ > 0) {
           ++late_decisions_;
           if (options_.log && late_decisions_ <= 10) {
@@ -585,22 +583,20 @@ void RemoteEnv::stop_loop() {
 envs::StepResult RemoteEnv::step(double u_m, core::Rng& /*rng*/) {
   envs::StepResult r;
   // never command the arm from an invalid measurement, a non-finite action or a broken link
-  const bool valid = realtime_ ? last_valid_ : obs_valid_;
-  if (pending_fault_ || !valid || !std::isfinite(u_m) || stop_requested()) {
+  const char* refused = envs::refuse_decision(realtime_ ? last_valid_ : obs_valid_, u_m);
+  if (pending_fault_ || refused != nullptr || stop_requested()) {
     if (stop_requested()) {
       stop_all("stopped by request");
       fault_ = "stopped by request";
     } else if (!pending_fault_) {
-      fault_ = !valid ? "measurement invalid before the decision" : "action is not finite";
+      fault_ = refused;
     }
     r.status = envs::StepStatus::kFault;
     r.obs = realtime_ ? last_obs_ : obs_;
     return r;
   }
   if (!realtime_) {
-    const auto start = move_.at(t_in_move_s_);
-    move_ = robot::MinJerkMove(start, start.x_m + u_m, c_.task.planner.move_duration_s);
-    t_in_move_s_ = 0.0;
+    plan_.decide(u_m);
   } else {
     std::lock_guard<std::mutex> lock(mu_);
     u_ = u_m;

@@ -138,8 +138,7 @@ class RemoteEnv final : public envs::Env {
   double last_stream_t_s_ = 0.0, last_reading_t_s_ = 0.0;
   std::uint64_t stream_entries_ = 0;  // stream_* entries received in this trial
   int steps_per_decision_;
-  robot::MinJerkMove move_;
-  double t_in_move_s_ = 0.0;
+  robot::HandPlanner plan_;
   double t_s_ = 0.0;
   std::int64_t period_ = 0;
   std::int64_t trial_ = 0;

@@ -238,7 +238,7 @@ struct ArmWorld::Impl {
   }
   void read_geometry();
   void compute_servo_inertia(double home_x);
-  void set_arm_pose(double hand_x);
+  void set_arm_pose(double hand_x, mjData* data);
   void reset(double hand_x, double theta);
   void apply_control();
   double hand_xdot_now() const;
@@ -331,11 +331,6 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   jac.assign(static_cast<std::size_t>(3 * nv), 0.0);
 
   read_geometry();
-  // mj_kinematics places every geom at every step (about 7 % of a bare mj_step here) although
-  // inert geoms are never read; hiding them from the loaded model, after mj_setConst has taken
-  // their inertia, skips that work and changes no result (trials.csv, model.vrlm, trace.csv
-  // byte-identical). d's geom arrays keep their size and go unused.
-  if (geoms_are_inert(*m)) m->ngeom = 0;
   const double dz = p.hand_height_m - arm.base_z;
   if (arm.l1 * arm.l1 + arm.l2 * arm.l2 + 2.0 * arm.l1 * arm.l2 * core::portable_cos(kElbowMinRad) <=
       dz * dz) {
@@ -349,6 +344,12 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   wn = 2.0 * kPi * p.servo.bandwidth_hz;
   zeta = p.servo.damping_ratio;
   compute_servo_inertia(p.home_x_m);
+  // mj_kinematics places every geom at every step (about 7 % of a bare mj_step here) although
+  // inert geoms are never read; hiding them from the loaded model, after mj_setConst has taken
+  // their inertia, skips that work and changes no result (trials.csv, model.vrlm, trace.csv
+  // byte-identical). d's geom arrays keep their size and go unused. The last write into the
+  // model: after loading it stays constant (it is also copied above, which needs it whole).
+  if (geoms_are_inert(*m)) m->ngeom = 0;
 
   delay_steps =
       p.servo.command_delay_s > 0.0 ? core::steps_per(p.timestep_s, p.servo.command_delay_s) : 0;
@@ -394,24 +395,24 @@ void ArmWorld::Impl::read_geometry() {
 }
 
 // the servo's inertia model: the bare arm at home plus the pole's mass as a point load at the
-// hand, because a free hinge passes only force to the hand (the pole's own swing is load)
+// hand, because a free hinge passes only force to the hand (the pole's own swing is load). It is
+// computed on a copy of the model without the pole's mass: the model itself stays as loaded.
 void ArmWorld::Impl::compute_servo_inertia(double home_x) {
-  double saved_mass = 0.0;
-  std::array<double, 3> saved_inertia{};
+  std::unique_ptr<mjModel, ModelDeleter> bare(mj_copyModel(nullptr, m.get()));
+  VRL_CHECK(bare != nullptr);
   if (pole_body >= 0) {
-    saved_mass = m->body_mass[pole_body];
-    for (int k = 0; k < 3; ++k)
-      saved_inertia[static_cast<std::size_t>(k)] = m->body_inertia[3 * pole_body + k];
-    m->body_mass[pole_body] = 0.0;
-    for (int k = 0; k < 3; ++k) m->body_inertia[3 * pole_body + k] = 0.0;
+    bare->body_mass[pole_body] = 0.0;
+    for (int k = 0; k < 3; ++k) bare->body_inertia[3 * pole_body + k] = 0.0;
   }
-  set_arm_pose(home_x);
-  mj_kinematics(m.get(), d.get());
-  mj_comPos(m.get(), d.get());
-  mj_crb(m.get(), d.get());
+  std::unique_ptr<mjData, DataDeleter> bd(mj_makeData(bare.get()));
+  VRL_CHECK(bd != nullptr);
+  set_arm_pose(home_x, bd.get());
+  mj_kinematics(bare.get(), bd.get());
+  mj_comPos(bare.get(), bd.get());
+  mj_crb(bare.get(), bd.get());
   std::vector<double> full(static_cast<std::size_t>(nv * nv));
-  mj_fullM(m.get(), full.data(), d->qM);
-  mj_jacSite(m.get(), d.get(), jac.data(), nullptr, hand_site);
+  mj_fullM(bare.get(), full.data(), bd->qM);
+  mj_jacSite(bare.get(), bd.get(), jac.data(), nullptr, hand_site);
   for (std::size_t i = 0; i < 3; ++i) {
     for (std::size_t j = 0; j < 3; ++j) {
       const int di = dof[i], dj = dof[j];
@@ -422,26 +423,21 @@ void ArmWorld::Impl::compute_servo_inertia(double home_x) {
       m0[3 * i + j] = full[static_cast<std::size_t>(di * nv + dj)] + payload_kg * load;
     }
   }
-  if (pole_body >= 0) {
-    m->body_mass[pole_body] = saved_mass;
-    for (int k = 0; k < 3; ++k)
-      m->body_inertia[3 * pole_body + k] = saved_inertia[static_cast<std::size_t>(k)];
-  }
 }
 
-void ArmWorld::Impl::set_arm_pose(double hand_x) {
+void ArmWorld::Impl::set_arm_pose(double hand_x, mjData* data) {
   double q1 = 0.0, q2 = 0.0;
   VRL_CHECK(arm.ik(hand_x, p.hand_height_m, q1, q2));
-  d->qpos[qadr[0]] = q1;
-  d->qpos[qadr[1]] = q2;
-  d->qpos[qadr[2]] = -(q1 + q2);
+  data->qpos[qadr[0]] = q1;
+  data->qpos[qadr[1]] = q2;
+  data->qpos[qadr[2]] = -(q1 + q2);
 }
 
 void ArmWorld::Impl::reset(double hand_x, double theta) {
   check_x(hand_x, "reset hand_x_m");
   if (!std::isfinite(theta)) throw InputError("physics: reset pole_theta_rad must be finite");
   mj_resetData(m.get(), d.get());
-  set_arm_pose(hand_x);
+  set_arm_pose(hand_x, d.get());
   // the hand is level, so the pole's joint angle is its world angle: theta = -q
   if (pole_qadr >= 0) d->qpos[pole_qadr] = -theta;
   step_count = 0;

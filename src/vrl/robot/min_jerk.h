@@ -32,6 +32,37 @@ class MinJerkMove {
   double xf_m_ = 0.0;
 };
 
+/// The hand's plan as every environment runs it: one minimum-jerk move per decision, starting
+/// from wherever the plan is when the decision comes (its position, velocity and acceleration),
+/// so that moves blend without a jump.
+class HandPlanner {
+ public:
+  explicit HandPlanner(double move_duration_s) : duration_s_(move_duration_s) { reset(); }
+  /// At rest at x = 0, as a trial starts.
+  void reset() {
+    move_ = MinJerkMove({0.0, 0.0, 0.0}, 0.0, duration_s_);
+    t_s_ = 0.0;
+  }
+  /// A new move by u_m from the plan now.
+  void decide(double u_m) {
+    const HandSample start = move_.at(t_s_);
+    move_ = MinJerkMove(start, start.x_m + u_m, duration_s_);
+    t_s_ = 0.0;
+  }
+  /// The plan `ahead_s` after now.
+  HandSample at(double ahead_s = 0.0) const { return move_.at(t_s_ + ahead_s); }
+  /// The plan's mean acceleration between `from_s` and `to_s` after now.
+  double mean_acceleration(double from_s, double to_s) const {
+    return move_.mean_acceleration(t_s_ + from_s, t_s_ + to_s);
+  }
+  void advance(double dt_s) { t_s_ += dt_s; }
+
+ private:
+  double duration_s_;
+  MinJerkMove move_;
+  double t_s_ = 0.0;  // time since the current move began
+};
+
 /// Timing of the planner: one move per decision, set points at the control period.
 struct PlannerParams {
   double move_duration_s = 0.1;     ///< duration of one point-to-point move
