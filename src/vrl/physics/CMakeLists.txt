@@ -12,10 +12,10 @@ if(_vrl_mj_inc)
   set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_vrl_mj_keep}")
 endif()
 
-add_library(vrl_physics arm_world.cpp)
+add_library(vrl_physics arm_world.cpp servo_model.cpp)
 add_library(vrl::physics ALIAS vrl_physics)
 target_link_libraries(vrl_physics PUBLIC vrl::core PRIVATE mujoco::mujoco fmt::fmt)
 target_compile_definitions(vrl_physics PRIVATE VRL_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
-vrl_test(physics_test test/servo_test.cpp test/pole_test.cpp test/params_test.cpp
+vrl_test(physics_test test/servo_test.cpp test/servo_model_test.cpp test/pole_test.cpp test/params_test.cpp
          test/alloc_test.cpp test/geom_test.cpp LIBS vrl::physics)
