@@ -27,7 +27,7 @@ void simulate_servo_hand(const ServoParams& servo, const ServoModelTiming& timin
   const double gain = 1.0 + servo.tracking_gain_error;
   const double home = timing.home_x_m;
 
-  out.assign(commands.size(), 0.0);
+  out.resize(commands.size() * static_cast<std::size_t>(period));
   double x = x0_m, v = 0.0;
   // the servo sees at step n the set point that was latest at step n - delay: before the first
   // one arrives, the x0 the delay line was filled with (issued at step 0, so never extrapolated)
@@ -56,7 +56,7 @@ void simulate_servo_hand(const ServoParams& servo, const ServoModelTiming& timin
     const double a = kp * (xr - x) + kd * (ff * xdr - v) + ff * xddr;
     v += h * a;
     x += h * v;
-    if ((n + 1) % period == 0) out[static_cast<std::size_t>((n + 1) / period - 1)] = x;
+    out[static_cast<std::size_t>(n)] = x;
   }
 }
 

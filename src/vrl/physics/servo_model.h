@@ -27,12 +27,12 @@ struct ServoModelTiming {
   double home_x_m = 0.0;      ///< origin of the tracking gain error
 };
 
-/// The hand at the end of every set-point period when commands[i] is issued at the start of
+/// The hand after every physics step when commands[i] is issued at the start of set-point
 /// period i, from the state ArmWorld::reset(x0_m) leaves: hand at rest at x0_m and the delay
-/// line full of x0_m. out[i] is the hand after period i (ArmWorld::hand_x_m() then), so out is
-/// resized to commands.size(). Integrates as MuJoCo's Euler integrator does (velocity first,
-/// then position with the new velocity). The workspace limits are not modelled: the hand is
-/// taken to stay inside them. `servo` must be valid for the timing (physics::validate).
+/// line full of x0_m. out[n] is ArmWorld::hand_x_m() after n + 1 steps, so out is resized to
+/// commands.size() * steps_per_period. Integrates as MuJoCo's Euler integrator does (velocity
+/// first, then position with the new velocity). The workspace limits are not modelled: the hand
+/// is taken to stay inside them. `servo` must be valid for the timing (physics::validate).
 void simulate_servo_hand(const ServoParams& servo, const ServoModelTiming& timing, double x0_m,
                          std::span<const HandCommand> commands, std::vector<double>& out);
 

@@ -68,10 +68,11 @@ Comparison compare(const ArmParams& p, const ServoParams& model_servo, const std
   const auto mj = mujoco_hand(p, commands);
   std::vector<double> model;
   simulate_servo_hand(model_servo, {p.timestep_s, kSteps, p.home_x_m}, commands.front().x_m, commands, model);
-  EXPECT_EQ(model.size(), mj.size());
+  EXPECT_EQ(model.size(), mj.size() * kSteps);
   double d2 = 0.0, s2 = 0.0;
   for (std::size_t i = 0; i < mj.size(); ++i) {
-    d2 += (model[i] - mj[i]) * (model[i] - mj[i]);
+    const double m = model[(i + 1) * kSteps - 1];  // the end of period i
+    d2 += (m - mj[i]) * (m - mj[i]);
     const double next = i + 1 < commands.size() ? commands[i + 1].x_m : commands[i].x_m;
     s2 += (mj[i] - next) * (mj[i] - next);
   }
@@ -127,7 +128,7 @@ TEST(ServoModel, DelayIsWholeSteps) {
   s.bandwidth_hz = 20.0;
   s.command_delay_s = 0.007;
   std::vector<double> x;
-  // one step per period: out[i] is the hand after step i + 1
+  // one step per period
   simulate_servo_hand(s, {0.001, 1, 0.0}, 0.0, std::vector<HandCommand>(12, HandCommand{0.01, 0, 0}), x);
   ASSERT_EQ(x.size(), 12U);
   for (int i = 0; i < 7; ++i) EXPECT_EQ(x[static_cast<std::size_t>(i)], 0.0) << i;
