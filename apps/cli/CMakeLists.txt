@@ -1,5 +1,5 @@
 add_executable(vrl main.cpp progress.cpp stop.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
-  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp)
+  cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp cmd_fit_servo.cpp)
 target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
@@ -55,5 +55,10 @@ if(VRL_BUILD_TESTS)
     add_test(NAME cli.run_files.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run_files.sh ${_case} $<TARGET_FILE:vrl>)
     set_tests_properties(cli.run_files.${_case} PROPERTIES TIMEOUT 120)
   endforeach()
+  # vrl fit-servo: a run on the stand-in fitted back, its fragment used as a config, --out kept
+  add_test(NAME cli.fit_servo COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/fit_servo.sh $<TARGET_FILE:vrl>)
+  set_tests_properties(cli.fit_servo PROPERTIES TIMEOUT 120)
+  add_test(NAME cli.fit_servo_not_a_run COMMAND ${expect} --rc 2 "'.*/data/config.toml' not found: fit-servo needs the folder of a vrl learn run" $<TARGET_FILE:vrl> fit-servo ${data} --out ${out}/servo.toml)
+  add_test(NAME cli.fit_servo_needs_out COMMAND ${expect} --rc 2 "--out is required" $<TARGET_FILE:vrl> fit-servo ${data})
   add_test(NAME cli.bad_set COMMAND ${expect} "--set 'oops': expected key=value" $<TARGET_FILE:vrl> learn --set oops --out ${out}/g)
 endif()

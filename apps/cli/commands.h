@@ -49,5 +49,6 @@ void add_keygen_command(CLI::App& app, std::vector<Command>& out);
 void add_view_command(CLI::App& app, std::vector<Command>& out);
 void add_sweep_command(CLI::App& app, std::vector<Command>& out);
 void add_task_command(CLI::App& app, std::vector<Command>& out);
+void add_fit_servo_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace vrl::cli

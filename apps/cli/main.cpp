@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   vrl::cli::add_view_command(app, commands);
   vrl::cli::add_sweep_command(app, commands);
   vrl::cli::add_task_command(app, commands);
+  vrl::cli::add_fit_servo_command(app, commands);
 
   // exit codes are documented in README.md, "Exit codes"
   try {
