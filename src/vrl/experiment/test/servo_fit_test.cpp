@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <string>
 
 #include "vrl/core/check.h"
@@ -80,6 +81,8 @@ struct FitCase {
   const char* env;
   Servo truth;
 };
+
+void PrintTo(const FitCase& c, std::ostream* os) { *os << c.name; }
 
 class FitServo : public ::testing::TestWithParam<FitCase> {};
 

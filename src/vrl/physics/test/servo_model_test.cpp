@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,8 @@ struct ModelCase {
   double bandwidth_hz, zeta, delay_s, feedforward, extrapolate_s, gain_error;
   bool pole;
 };
+
+void PrintTo(const ModelCase& c, std::ostream* os) { *os << c.name; }
 
 class ServoModel : public ::testing::TestWithParam<ModelCase> {};
 
