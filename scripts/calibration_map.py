@@ -8,7 +8,10 @@ simulation first, virtual first) and draws simulation first's saving against the
 
 Every cell is a study folder under --out, run with --resume: a stopped map continues from the
 finished stages, and a cell grows by seeds. --report writes map.csv, map.json, map.md and
-saving.{png,svg} from whatever cells have a table1.json, and says which cells are partial.
+saving.{png,svg} from whatever cells have a table1.json, and says which cells are partial;
+each cell names the vrl version it ran on. With --earlier DIR, a cell not yet run in --out is
+taken from DIR (a map of an earlier build), marked with --earlier-label and left out of the
+figure.
 
 A cell (TOML, [[cell]]): name, group (one curve per group in the figure), config (a TOML file;
 default configs/paper.toml), set (a list of "key=value", applied after the file's top-level
@@ -148,6 +151,12 @@ def summarize(cell, out):
     return fig
 
 
+def build_of(out):
+    """The vrl version a cell's study ran on, from its table1.json's provenance."""
+    t = json.load(open(os.path.join(out, "table1.json")))
+    return t.get("provenance", {}).get("version", "unknown")
+
+
 def cell_text(s):
     if s is None:
         return "—"
@@ -162,23 +171,24 @@ def write_report(figs, report, map_file):
     cols = ["sim_stage", "virtual_stage", "real_only", "sim_first", "virtual_first"]
     with open(os.path.join(report, "map.csv"), "w") as f:
         f.write("name,group,lag_ms,seeds,cap," + ",".join(f"{c}_median,{c}_min,{c}_max,{c}_reached" for c in cols)
-                + ",saving_pct,sim_first_below_real_only\n")
+                + ",saving_pct,sim_first_below_real_only,build\n")
         for g in figs:
             row = [g["name"], g["group"], "" if g["lag_ms"] is None else f"{g['lag_ms']:g}", str(g["seeds"]), str(g["cap"])]
             for c in cols:
                 s = g[c]
                 row += ["", "", "", ""] if s is None else [f"{s['median']:g}", f"{s['min']:g}", f"{s['max']:g}",
                                                            f"{sum(s['reached'])}/{len(s['reached'])}"]
-            row += [f"{g.get('saving_pct', float('nan')):.0f}", str(g.get("sim_first_below_real_only", ""))]
+            row += [f"{g.get('saving_pct', float('nan')):.0f}", str(g.get("sim_first_below_real_only", "")),
+                    g.get("build", "")]
             f.write(",".join(row) + "\n")
-    lines = ["| cell | group | lag (ms) | seeds | sim stage | virtual stage | real only | sim first | virtual first | saving | sim < real |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| cell | group | lag (ms) | seeds | sim stage | virtual stage | real only | sim first | virtual first | saving | sim < real | build |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for g in figs:
         saving = "—" if "saving_pct" not in g else f"{g['saving_pct']:.0f} %" + (" (bound)" if g["saving_is_bound"] else "")
         lag = "" if g["lag_ms"] is None else f"{g['lag_ms']:g}"
         lines.append(f"| {g['name']} | {g['group']} | {lag} | {g['seeds']} | " +
                      " | ".join(cell_text(g[c]) for c in cols) +
-                     f" | {saving} | {g.get('sim_first_below_real_only', '—')}/{g['seeds']} |")
+                     f" | {saving} | {g.get('sim_first_below_real_only', '—')}/{g['seeds']} | {g.get('build', '')} |")
     with open(os.path.join(report, "map.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     draw(figs, report)
@@ -229,6 +239,10 @@ def main():
     ap.add_argument("--report", default="", help="folder for map.{csv,json,md} and saving.{png,svg}")
     ap.add_argument("--no-run", action="store_true", help="only tabulate what is there")
     ap.add_argument("--vrl", default=os.path.join(ROOT, "build", "bin", "vrl"))
+    ap.add_argument("--earlier", default="", metavar="DIR",
+                    help="with --report: a cell not in --out is taken from this map folder of an earlier build, "
+                         "and marked so in the tables (never drawn)")
+    ap.add_argument("--earlier-label", default="earlier build", help="how the tables name --earlier's build")
     a = ap.parse_args()
     spec = tomllib.load(open(a.map, "rb"))
     cells = spec["cell"]
@@ -245,7 +259,18 @@ def main():
                 continue
             failed += run_cell(a.vrl, c, os.path.join(a.out, c["name"]), c.get("seeds", a.seeds),
                                c.get("max_trials", a.max_trials), a.jobs) != 0
-    figs = [f for f in (summarize(c, os.path.join(a.out, c["name"])) for c in cells) if f is not None]
+    figs = []
+    for c in cells:
+        f = summarize(c, os.path.join(a.out, c["name"]))
+        if f is not None:
+            f["build"] = build_of(os.path.join(a.out, c["name"]))
+        elif a.earlier:
+            f = summarize(c, os.path.join(a.earlier, c["name"]))
+            if f is not None:
+                f["build"] = a.earlier_label
+                f["plot"] = False
+        if f is not None:
+            figs.append(f)
     if a.report:
         write_report(figs, a.report, a.map)
     for g in figs:
