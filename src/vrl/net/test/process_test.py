@@ -15,6 +15,8 @@
               written) and free their ports
   view VRL    vrl up --view: the learner's live view streams frames and a growing hold-time curve
               over HTTP, paced, and the run is the one vrl learn makes
+  upstop VRL  Ctrl-C twice on vrl up: the first waits for the learner's trial, the second ends the
+              run now, the trial void, exit 130, every file whole (and its record replays the same)
 """
 import http.client
 import json
@@ -431,6 +433,63 @@ def case_view(vrl, tmp):
     print(f"{frames} frames, {len(thetas)} angles; curve (s, trials) {rows_seen}; {sim_s:.1f} s of trials in "
           f"{summary['wall_s']:.2f} s at {speed}x; trials.csv and model.vrlm as vrl learn's")
 
+
+def case_upstop(vrl, tmp):
+    out = os.path.join(tmp, "upstop")
+    # paced, so that a trial outlasts both signals; --record-io, so that the void trial is audited
+    p = up(vrl, out, "--max-trials", "100000", "--view", "--view-speed", "0.1", "--record-io")
+    try:
+        port, end = None, time.time() + 60
+        while port is None and time.time() < end and p.poll() is None:
+            if select.select([p.stdout], [], [], 0.5)[0]:
+                m = re.fullmatch(r"view: http://127\.0\.0\.1:(\d+)/\n", p.stdout.readline())
+                if m:
+                    port = int(m.group(1))
+        if port is None:
+            fail(f"no 'view: URL' line from vrl up (exit {p.poll()})")
+        # a trial under way, past its first decision: a signal between trials would end the run
+        # at once, with no trial to wait for
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
+        conn.request("GET", "/api/stream")
+        r = conn.getresponse()
+        under_way = False
+        while not under_way:
+            if time.time() > end or p.poll() is not None:
+                fail("the learner's view never showed a trial under way")
+            line = r.readline()
+            if line.startswith(b"data: "):
+                frame = json.loads(line[6:])
+                under_way = any(smp[1] is not None and smp[1] > 0.15 for pnl in frame.get("panels", [])
+                                for smp in pnl["samples"])
+        conn.close()
+        p.send_signal(signal.SIGINT)
+        said, end = "", time.time() + 20
+        while "Ctrl-C again to stop now" not in said and time.time() < end:
+            if select.select([p.stderr], [], [], 0.5)[0]:
+                said += p.stderr.readline()
+        if "vrl up: stopping after the learner's current trial; Ctrl-C again to stop now" not in said:
+            fail(f"the first Ctrl-C said: {said!r}")
+        if p.poll() is not None:
+            fail("vrl up ended at the first Ctrl-C instead of waiting for the learner's trial")
+        p.send_signal(signal.SIGINT)
+        rc = p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    if rc != 130:
+        fail(f"vrl up after two Ctrl-C exited {rc}: {p.stderr.read()}")
+    summary = json.loads(read(os.path.join(out, "summary.json")))
+    rows = read(os.path.join(out, "trials.csv")).splitlines()[1:]
+    if not summary["interrupted"] or summary["trials"] != len(rows):
+        fail(f"summary.json {summary} against {len(rows)} rows in trials.csv")
+    if read(os.path.join(out, "model.vrlm"))[:8] != b"VRLMODEL":
+        fail("model.vrlm is not a model file")
+    # the void trial is in the record, marked: the replay voids it too and gives the same files
+    r = subprocess.run([vrl, "replay", out, "--out", out + "-replay", "--quiet"], capture_output=True, text=True,
+                       timeout=120)
+    if r.returncode != 0 or r.stdout.count("byte for byte the recorded run's") != 3:
+        fail(f"the replay of the interrupted run (exit {r.returncode}): {r.stdout}{r.stderr}")
+    print(f"two Ctrl-C: exit 130 after {len(rows)} whole trials, the void one left out, replayed the same")
 
 if __name__ == "__main__":
     case, vrl = sys.argv[1], sys.argv[2]
