@@ -84,6 +84,12 @@ same_runs "$tmp/local" "$tmp/slurm"
 grep -q '"engine": "slurm"' "$tmp/slurm/table1.json" || fail "table1.json does not name its engine"
 grep -q "slurm: job [0-9]* submitted, 6 tasks" "$tmp/slurm.out" || fail "no job id reported: $(cat "$tmp/slurm.out")"
 echo "ok: Table 1 is the same on both engines"
+# every task kept its trial in progress for the engine's progress line, whole: "stage trial best"
+for f in "$tmp"/slurm/slurm/1/status/[0-9]*.progress; do
+  [ -f "$f" ] || fail "no task progress file under $tmp/slurm/slurm/1/status"
+  grep -qxE '(sim|virtual|real) [0-9]+ [0-9]+\.[0-9]{2}' "$f" || fail "$f: '$(cat "$f")'"
+done
+echo "ok: the tasks report their trials"
 
 if [ "$mode" = fake ]; then
   # a task that never reports fails the command, naming the task and its log; the finished

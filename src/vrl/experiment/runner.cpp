@@ -326,6 +326,7 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
     // wait: a task is over when its status file is there, or when squeue no longer lists it
     std::set<int> reported;
     std::map<int, int> status;
+    std::map<int, std::string> seen_progress;
     int squeue_errors = 0;
     while (true) {
       if (opt.stop != nullptr && opt.stop->load()) {
@@ -343,6 +344,21 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
         std::istringstream in(read_all(f));
         int code = -1;
         if (in >> code) status[i] = code;
+      }
+      // the running tasks' trials, from the progress files they keep (run_task)
+      if (opt.observer_for) {
+        for (int i = 0; i < submitted; ++i) {
+          if (status.count(i)) continue;
+          std::istringstream in(read_all(sub / "status" / (std::to_string(i) + ".progress")));
+          std::string stage;
+          TrialRecord rec;
+          RunSummary so_far;
+          if (!(in >> stage >> rec.trial >> so_far.best_hold_s) || seen_progress[i] == in.str()) continue;
+          seen_progress[i] = in.str();
+          const Chain& ch = *pending[static_cast<std::size_t>(i)];
+          so_far.trials = rec.trial;
+          if (RunObserver* o = opt.observer_for(ch.name, ch.seed, stage)) o->on_trial(rec, so_far);
+        }
       }
       for (const auto& [i, code] : status) {
         if (reported.count(i)) continue;
@@ -456,7 +472,10 @@ bool is_runner_file(const fs::path& rel, bool is_folder, const std::vector<std::
       std::string base = p[3];
       if (base.ends_with(".tmp")) base.resize(base.size() - 4);
       if (p[2] == "logs") return base.starts_with("task-") && base.ends_with(".log");
-      if (p[2] == "status") return digits(base, 0);
+      if (p[2] == "status") {
+        if (base.ends_with(".progress")) base.resize(base.size() - 9);
+        return digits(base, 0);
+      }
     }
     return false;
   }
@@ -525,6 +544,24 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
                 r.stage.c_str(), r.summary.trials, r.summary.reached ? "" : " (stop rule not met)",
                 r.resumed ? " (earlier run)" : "");
     std::fflush(stdout);
+  };
+  // the trial in progress, for the engine's progress line: at most once a second, whole
+  struct ProgressFile final : RunObserver {
+    fs::path path;
+    std::string stage;
+    std::chrono::steady_clock::time_point last{};
+    void on_trial(const TrialRecord& r, const RunSummary& s) override {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::seconds(1) && !s.reached) return;
+      last = now;
+      write_file_atomically(path, fmt::format("{} {} {:.2f}\n", stage, r.trial, s.best_hold_s));
+    }
+  } progress;
+  progress.path = fs::path(plan_path).parent_path() / "status" / (std::to_string(index) + ".progress");
+  opt.observer_for = [&progress](const std::string&, int, const std::string& stage) -> RunObserver* {
+    progress.stage = stage;
+    progress.last = {};
+    return &progress;
   };
   int rc = 0;
   std::string error;

@@ -12,7 +12,8 @@ target_link_libraries(vrl_net_proto PUBLIC protobuf::libprotobuf)
 target_compile_options(vrl_net_proto PRIVATE -w)
 set_target_properties(vrl_net_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(vrl_net protocol.cpp transport.cpp nodes.cpp remote_env.cpp realtime.cpp node_thread.cpp)
+add_library(vrl_net protocol.cpp transport.cpp event_log.cpp node.cpp replies.cpp setpoint_guard.cpp robot_node.cpp
+  sensor_node.cpp device_node.cpp tracker_node.cpp virtual_node.cpp remote_env.cpp realtime.cpp node_thread.cpp)
 add_library(vrl::net ALIAS vrl_net)
 target_link_libraries(vrl_net PUBLIC vrl::experiment vrl_net_proto cppzmq Threads::Threads PRIVATE fmt::fmt)
 

@@ -1,0 +1,227 @@
+#include "vrl/net/robot_node.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "vrl/core/check.h"
+#include "vrl/core/units.h"
+#include "vrl/envs/arm_envs.h"
+#include "vrl/net/replies.h"
+
+namespace vrl::net {
+namespace {
+
+// The largest RobotState envelope a session with `n` physics steps per period can send: every
+// varint at its widest, the truth arrays full, and an event of the longest text ("refused: the
+// arm is ... (" around a bounded cause).
+std::size_t robot_reply_bound(int n, bool with_pole) {
+  pb::Envelope e;
+  e.set_protocol(kProtocolVersion);
+  e.set_seq(~std::uint64_t{0});
+  e.set_stamp_s(1.0);
+  e.set_session(~std::uint64_t{0});
+  e.set_reply_to(~std::uint64_t{0});
+  auto* s = e.mutable_robot_state();
+  s->set_period(std::numeric_limits<std::int64_t>::min());
+  s->set_t_s(1.0);
+  s->set_hand_x_m(1.0);
+  s->set_hand_xdot_m_s(1.0);
+  s->set_state(pb::ARM_ESTOPPED);
+  s->set_event(std::string(2 * kMaxTextBytes, 'x'));
+  s->set_source_stamp_s(1.0);
+  s->mutable_truth_t_s()->Resize(n, 1.0);
+  s->mutable_truth_x_m()->Resize(n, 1.0);
+  s->mutable_truth_z_m()->Resize(n, 1.0);
+  if (with_pole) {
+    s->mutable_truth_hand_marker_m()->Resize(3 * n, 1.0);
+    s->mutable_truth_tip_marker_m()->Resize(3 * n, 1.0);
+  }
+  return e.ByteSizeLong();
+}
+
+std::string_view arm_state_name(pb::ArmState s) {
+  switch (s) {
+    case pb::ARM_INACTIVE: return "inactive";
+    case pb::ARM_ACTIVE: return "active";
+    case pb::ARM_STOPPED: return "stopped";
+    case pb::ARM_ESTOPPED: return "estopped";
+    default: return "unspecified";
+  }
+}
+
+}  // namespace
+
+RobotNode::RobotNode(const experiment::NetParams& local, EventLog& log, std::string own_model_path)
+    : local_(local), log_(log), own_model_path_(std::move(own_model_path)) {
+  validate(local_);
+}
+
+RobotNode::~RobotNode() = default;
+
+std::string RobotNode::open(const pb::Hello& hello) {
+  world_.reset();
+  try {
+    // the node opens only its own model: a client must not make it read a file of its choice
+    // (one answer whether the path exists or not, given before validation looks at any file)
+    cfg_ = config_from_toml(hello.config_toml(), "the learner's config", [&](experiment::Config& c) {
+      const std::string& asked = c.hardware.arm.model_path;
+      if (!asked.empty() && asked != own_model_path_) {
+        throw core::InputError(fmt::format(
+            "arm.model_path '{}' is not this robot node's model (it uses {}); leave arm.model_path empty, or start "
+            "the robot node with that model (--set arm.model_path=...)",
+            bounded(asked), own_model_path_.empty() ? std::string("the bundled model") : "'" + own_model_path_ + "'"));
+      }
+      c.hardware.arm.model_path = own_model_path_;
+    });
+  } catch (const core::InputError& e) {
+    return std::string("robot cannot start the run: ") + e.what();
+  }
+  // the real stage's arm carries the pole, as the embedded RealEnv's does
+  with_pole_ = cfg_.run.env == "real";
+  physics_per_control_ = core::steps_per(cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s);
+  // every RobotState of the session must fit the frames both ends accept: refused here, with
+  // the settings to change, rather than found out mid-trial by a reply that cannot be sent
+  const std::size_t limit =
+      static_cast<std::size_t>(std::min(local_.max_message_bytes, cfg_.net.max_message_bytes));
+  const std::size_t need = robot_reply_bound(physics_per_control_, with_pole_);
+  if (need > limit) {
+    return fmt::format(
+        "robot cannot start the run: its replies would take up to {} bytes ({} physics steps of {} s per {} s "
+        "control period{}), more than the frame limit of {} bytes (net.max_message_bytes, the smaller of the "
+        "learner's and the robot node's); raise timing.physics_dt_s, or net.max_message_bytes on both",
+        need, physics_per_control_, cfg_.timing.physics_dt_s, cfg_.timing.control_dt_s,
+        with_pole_ ? ", with the pole's marker truth" : "", limit);
+  }
+  try {
+    world_ = std::make_unique<physics::ArmWorld>(envs::arm_params(cfg_.hardware, cfg_.timing, with_pole_));
+  } catch (const core::InputError& e) {
+    world_.reset();
+    return std::string("robot cannot start the run: ") + e.what();
+  }
+  // the workspace is the robot's own limit, narrowed to what the arm can reach
+  experiment::NetParams eff = local_;
+  eff.x_min_m = std::max(eff.x_min_m, world_->hand_x_min_m());
+  eff.x_max_m = std::min(eff.x_max_m, world_->hand_x_max_m());
+  guard_ = std::make_unique<SetPointGuard>(eff, cfg_.timing.control_dt_s);
+  local_ = eff;
+  lockstep_ = hello.clock() != pb::REALTIME;
+  state_ = pb::ARM_INACTIVE;
+  return {};
+}
+
+void RobotNode::limits(pb::SafetyLimits& out) const {
+  out.set_x_min_m(local_.x_min_m);
+  out.set_x_max_m(local_.x_max_m);
+  out.set_v_max_m_s(local_.v_max_m_s);
+  out.set_a_max_m_s2(local_.a_max_m_s2);
+  out.set_watchdog_s(local_.watchdog_s);
+}
+
+std::string_view RobotNode::state() const { return arm_state_name(state_); }
+
+void RobotNode::controlled_stop(pb::ArmState to, std::string_view cause) {
+  // simulation: hold the hand where it is; a real controller decelerates within its limits
+  if (world_ != nullptr) {
+    const double x = std::clamp(world_->hand_x_m(), world_->hand_x_min_m(), world_->hand_x_max_m());
+    world_->command_hand(x, 0.0, 0.0);
+  }
+  if (state_ == pb::ARM_ESTOPPED) to = pb::ARM_ESTOPPED;  // a stop is only lifted by a new session
+  state_ = to;
+  event_ = bounded(cause);
+  log_.log(fmt::format("safety: {} -> arm {}", cause, arm_state_name(state_)));
+}
+
+void RobotNode::stop(std::string_view reason) {
+  controlled_stop(pb::ARM_ESTOPPED, fmt::format("stop requested: {}", bounded(reason)));
+}
+
+void RobotNode::tick(double now_s) {
+  if (state_ == pb::ARM_ACTIVE && now_s - last_command_s_ > local_.watchdog_s) {
+    controlled_stop(pb::ARM_STOPPED, fmt::format("watchdog: no set point for {:.3f} s (limit {} s)",
+                                                 now_s - last_command_s_, local_.watchdog_s));
+  }
+}
+
+void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) {
+  if (world_ == nullptr) {
+    set_refused(reply, "robot: no run configured");
+    return;
+  }
+  if (req.has_trial_start()) {
+    if (state_ == pb::ARM_ESTOPPED) {
+      set_refused(reply, "robot: stopped by request (" + event_ + "); open a new session to move again");
+      return;
+    }
+    const auto& ts = req.trial_start();
+    try {
+      world_->reset(ts.home_x_m(), ts.theta0_rad());
+      world_->command_hand(ts.home_x_m());
+    } catch (const core::InputError& e) {
+      set_refused(reply, std::string("robot: cannot start the trial: ") + e.what());
+      return;
+    }
+    guard_->reset(ts.home_x_m());
+    home_x_m_ = ts.home_x_m();
+    state_ = pb::ARM_ACTIVE;
+    event_.clear();
+    last_command_s_ = now_s;
+    set_ack(reply, state());
+    return;
+  }
+  if (!req.has_set_point()) {
+    set_refused(reply, "robot: does not handle " + body_name(req));
+    return;
+  }
+  const auto& sp = req.set_point();
+  auto* out = reply.mutable_robot_state();
+  out->Clear();
+  out->set_period(sp.period());
+  if (state_ != pb::ARM_ACTIVE) {
+    // no motion while stopped: report why, once per command
+    out->set_event("refused: the arm is " + std::string(state()) + (event_.empty() ? "" : " (" + event_ + ")"));
+  } else {
+    const std::string cause = guard_->check(sp, lockstep_, now_s - req.stamp_s());
+    if (!cause.empty()) {
+      if (guard_->must_stop()) {
+        controlled_stop(pb::ARM_STOPPED, cause);
+      } else {
+        log_.log("safety: " + cause);
+      }
+      out->set_event(cause);
+    } else {
+      guard_->accept(sp);
+      last_command_s_ = now_s;
+      const double h = cfg_.timing.physics_dt_s;
+      const int n = physics_per_control_;
+      out->mutable_truth_t_s()->Reserve(n);
+      out->mutable_truth_x_m()->Reserve(n);
+      out->mutable_truth_z_m()->Reserve(n);
+      if (with_pole_) {
+        out->mutable_truth_hand_marker_m()->Reserve(3 * n);
+        out->mutable_truth_tip_marker_m()->Reserve(3 * n);
+      }
+      // warm-up (hold): the hand is held at home and the simulation does not advance
+      if (!sp.hold()) world_->command_hand(sp.x_m(), sp.xdot_m_s(), 0.0);
+      for (int k = 1; k <= n; ++k) {
+        if (!sp.hold()) world_->step(h);
+        out->add_truth_t_s(sp.t_s() + k * h);
+        out->add_truth_x_m(world_->hand_x_m());
+        out->add_truth_z_m(world_->hand_z_m());
+        if (with_pole_) {
+          for (double v : world_->marker_position(physics::Marker::kHand)) out->add_truth_hand_marker_m(v);
+          for (double v : world_->marker_position(physics::Marker::kPoleTip)) out->add_truth_tip_marker_m(v);
+        }
+      }
+    }
+  }
+  out->set_t_s(sp.t_s() + cfg_.timing.control_dt_s);
+  out->set_hand_x_m(world_->hand_x_m());
+  out->set_hand_xdot_m_s(world_->hand_xdot_m_s());
+  out->set_state(state_);
+  out->set_source_stamp_s(monotonic_s());
+}
+
+}  // namespace vrl::net
