@@ -48,7 +48,10 @@ void NodeThread::quit() {
   quit_.store(true);
   if (thread_.joinable()) thread_.join();
   // the socket closes with the thread's end, as when a process dies
-  if (server_ != nullptr) refused_.store(server_->refused_clients());
+  if (server_ != nullptr) {
+    server_->close();
+    refused_.store(server_->refused_clients());
+  }
   server_.reset();
   // closing the context waits until libzmq has released the port
   if (ctx_ != nullptr) ctx_->close();

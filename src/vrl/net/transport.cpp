@@ -167,7 +167,10 @@ Authenticator::Authenticator(zmq::context_t& ctx, std::vector<std::string> allow
   thread_ = std::thread([this] { run(); });
 }
 
-Authenticator::~Authenticator() {
+Authenticator::~Authenticator() { stop(); }
+
+void Authenticator::stop() {
+  if (!thread_.joinable()) return;
   quit_.store(true);
   thread_.join();
   if (unlogged_ > 0) {
@@ -269,6 +272,17 @@ Server::Server(zmq::context_t& ctx, const std::string& host, int port, const Ser
 }
 
 Server::~Server() = default;
+
+void Server::close() {
+  sock_.close();
+  if (auth_ != nullptr) {
+    // the authenticator's thread may still be answering a handshake begun before the close:
+    // the count is final only once it has ended
+    auth_->stop();
+    refused_final_ = auth_->refused();
+    auth_.reset();
+  }
+}
 
 bool Server::receive(double timeout_s) {
   if (poll_in(sock_, to_ms(timeout_s)) <= 0) return false;

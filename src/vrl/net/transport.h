@@ -75,6 +75,9 @@ class Authenticator {
   Authenticator& operator=(const Authenticator&) = delete;
   /// Clients refused so far.
   std::uint64_t refused() const { return refused_.load(); }
+  /// Ends the authenticator's thread and writes the last count; refused() is final afterwards.
+  /// The destructor does it too.
+  void stop();
 
  private:
   void run();
@@ -117,8 +120,11 @@ class Server {
 
   /// Frames dropped for their routing structure.
   std::uint64_t bad_frames() const { return bad_frames_; }
-  /// Clients refused by CURVE authentication.
-  std::uint64_t refused_clients() const { return auth_ ? auth_->refused() : 0; }
+  /// Clients refused by CURVE authentication; final once close() returned.
+  std::uint64_t refused_clients() const { return auth_ ? auth_->refused() : refused_final_; }
+  /// Closes the socket, then ends the authenticator (in that order: no handshake is ever left
+  /// without its check). Only the counters may be read afterwards.
+  void close();
 
  private:
   std::unique_ptr<Authenticator> auth_;
@@ -131,6 +137,7 @@ class Server {
   bool delimiter_ = false;
   std::vector<unsigned char> out_;
   std::uint64_t bad_frames_ = 0;
+  std::uint64_t refused_final_ = 0;
 };
 
 /// The sending end of a link: one request at a time, each answered within a timeout.
