@@ -3,10 +3,11 @@
 // throughout. Run as: node load.test.mjs --vrl build/bin/vrl --out DIR
 //
 // The learner only writes into lock-free buffers; the clients are served by other threads.
-// On this project's 2-core machines the learner keeps one core and the server and these
-// clients share the other, so the run should barely change; 1.5x (plus 0.3 s for timer and
-// scheduler noise) leaves room for a busy machine while still catching a learner that waits
-// for clients, which would take many times longer.
+// What this test asserts is that the learner never waits for a client: one that did would take
+// many times longer (a stuck client alone would hold it for good). The slowdown itself is a
+// speed figure, printed here and not asserted tightly: on a loaded machine (CI, two test
+// suites at once) the timed runs share the cores with everything else, and a 1.5x bound failed
+// there now and then. The bound is 4x plus 1 s of scheduler noise.
 import fs from 'node:fs';
 import http from 'node:http';
 import net from 'node:net';
@@ -91,7 +92,7 @@ const quiet = [];
 const loaded = [];
 let last = null;
 const best = (xs) => Math.min(...xs);
-const limit = () => 1.5 * best(quiet) + 0.3;
+const limit = () => 4 * best(quiet) + 1.0;
 for (let i = 0; i < 4 && (i < 2 || best(loaded) > limit()); i++) {
   const q = await timedRun(path.join(a.out, `quiet${i}`), false);
   t.check(q.end.code === 0, `run with --view and no client exits 0 (${q.end.code})`);
@@ -108,7 +109,7 @@ console.log(`last loaded run: ${served} of 100 clients got frames, median ${s.fr
   `${(s.bytes / 1e6).toFixed(1)} MB in all, ${s.churned} tabs opened and closed, ${s.errors} errors`);
 t.check(best(quiet) > 0.5, `the run is long enough to time (${best(quiet).toFixed(2)} s)`);
 t.check(best(loaded) <= limit(),
-  `100 clients do not slow the run: ${best(loaded).toFixed(2)} s against ${best(quiet).toFixed(2)} s (limit 1.5x + 0.3 s)`);
+  `the learner does not wait for 100 clients: ${best(loaded).toFixed(2)} s against ${best(quiet).toFixed(2)} s (limit 4x + 1 s)`);
 t.check(s.status.filter((c) => c === 200).length === 100, 'all 100 clients were accepted');
 t.check(served >= 95, `the clients received frames (${served} of 100)`);
 const rows = fs.readFileSync(path.join(a.out, `loaded${loaded.length - 1}`, 'trials.csv'), 'utf8').trim().split('\n').length - 1;
