@@ -49,11 +49,26 @@ range=$(sed -n 's/^#SBATCH --array=0-\([0-9]*\)$/\1/p' "$script")
 out=$(sed -n 's/^#SBATCH --output=\(.*\)$/\1/p' "$script")
 for i in $(seq 0 "$range"); do
   [ "$i" = "${FAKE_SKIP:-}" ] && continue
+  if [ "$i" = 0 ] && [ -n "${FAKE_RUNNING:-}" ]; then
+    # task 0 "runs" until the engine's first squeue: its progress file says trial 7
+    printf 'sim 7 1.23\n' >"$(dirname "$(dirname "$out")")/status/0.progress"
+    printf '%s\n%s\n' "$script" "${out//%a/0}" >"$FAKE_RUNNING"
+    continue
+  fi
   SLURM_ARRAY_TASK_ID=$i sh "$script" >"${out//%a/$i}" 2>&1 || true
 done
 echo 42
 SH
-  printf '#!/bin/sh\nexit 0\n' >"$tmp/bin/squeue"
+  # squeue: finishes a task left running by sbatch, then lists nothing
+  cat >"$tmp/bin/squeue" <<'SH'
+#!/usr/bin/env bash
+if [ -n "${FAKE_RUNNING:-}" ] && [ -s "$FAKE_RUNNING" ]; then
+  { read -r script; read -r log; } <"$FAKE_RUNNING"
+  : >"$FAKE_RUNNING"
+  SLURM_ARRAY_TASK_ID=0 sh "$script" >"$log" 2>&1 || true
+fi
+exit 0
+SH
   printf '#!/bin/sh\nexit 0\n' >"$tmp/bin/scancel"
   chmod +x "$tmp/bin/"*
   export PATH="$tmp/bin:$PATH"
@@ -105,6 +120,12 @@ if [ "$mode" = fake ]; then
   [ "$n" = 1 ] || fail "--resume submitted $n chains, not the 1 missing"
   same_table "$tmp/local/table1.json" "$tmp/mend/table1.json" || fail "the mended table differs"
   echo "ok: a lost task is reported and --resume runs only it"
+
+  # a task still running shows its trial in the progress line, from its progress file
+  FAKE_RUNNING=$tmp/running "$vrl" study table1 --seeds 1 --max-trials 8 --set run.trace_seconds=1 "${engine[@]}" \
+    --out "$tmp/prog" >/dev/null 2>"$tmp/prog.err" || fail "the study with a running task failed: $(cat "$tmp/prog.err")"
+  grep -q "t7 best 1s" "$tmp/prog.err" || fail "the running task's trial is not in the progress line: $(cat "$tmp/prog.err")"
+  echo "ok: a running task's trial is shown"
 
   # across engines: seed 1 locally, then seeds 1-2 on slurm with --resume submit only seed 2
   "$vrl" study table1 --seeds 1 "${small[@]}" --out "$tmp/cross" >/dev/null
