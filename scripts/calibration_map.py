@@ -10,8 +10,8 @@ Every cell is a study folder under --out, run with --resume: a stopped map conti
 finished stages, and a cell grows by seeds. --report writes map.csv, map.json, map.md and
 saving.{png,svg} from whatever cells have a table1.json, and says which cells are partial;
 each cell names the vrl version it ran on. With --earlier DIR, a cell not yet run in --out is
-taken from DIR (a map of an earlier build), marked with --earlier-label and left out of the
-figure.
+taken from DIR (a map of an earlier build), marked with --earlier-label, and drawn as a series
+of its own.
 
 A cell (TOML, [[cell]]): name, group (one curve per group in the figure), config (a TOML file;
 default configs/paper.toml), set (a list of "key=value", applied after the file's top-level
@@ -241,7 +241,7 @@ def main():
     ap.add_argument("--vrl", default=os.path.join(ROOT, "build", "bin", "vrl"))
     ap.add_argument("--earlier", default="", metavar="DIR",
                     help="with --report: a cell not in --out is taken from this map folder of an earlier build, "
-                         "and marked so in the tables (never drawn)")
+                         "marked so in the tables and drawn as a series of its own")
     ap.add_argument("--earlier-label", default="earlier build", help="how the tables name --earlier's build")
     a = ap.parse_args()
     spec = tomllib.load(open(a.map, "rb"))
@@ -268,7 +268,9 @@ def main():
             f = summarize(c, os.path.join(a.earlier, c["name"]))
             if f is not None:
                 f["build"] = a.earlier_label
-                f["plot"] = False
+                # drawn apart from this build's points, as a series of its own
+                if f["group"]:
+                    f["group"] = f"{f['group']} ({a.earlier_label})"
         if f is not None:
             figs.append(f)
     if a.report:
