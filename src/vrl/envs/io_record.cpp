@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "vrl/core/check.h"
+#include "vrl/core/fnv1a.h"
 
 namespace vrl::envs {
 namespace {
@@ -19,13 +20,7 @@ constexpr char kChunk[4] = {'T', 'R', 'I', 'A'};
 // a chunk larger than this is damage, not a trial (a 10-minute trial at 1 ms control is ~40 MB)
 constexpr std::uint32_t kMaxChunkBytes = 1u << 30;
 
-std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+using core::fnv1a;
 
 template <class T>
 void put(std::string& out, const T& v) {
@@ -68,6 +63,17 @@ struct Reader {
     return get(o.theta_rad) && get(o.theta_dot_rad_s) && get(o.x_m) && get(o.x_dot_m_s);
   }
 };
+
+// plays the 'C' events at r to `observer`; returns the tag that follows them (0 at the end)
+char play_control_periods(Reader& r, ControlObserver* observer) {
+  char tag = 0;
+  ControlSample s;
+  while (r.get(tag) && tag == 'C') {
+    if (!(r.get(s.t_s) && r.get(s.x_command_m) && r.get(s.x_measured_m) && r.get(s.theta_rad))) return 0;
+    if (observer != nullptr) observer->on_control_step(s);
+  }
+  return tag;
+}
 
 std::int64_t ns_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0)
@@ -298,14 +304,8 @@ Observation ReplayEnv::reset(core::Rng& /*rng*/) {
   decision_ = 0;
   fault_.clear();
   Reader r(t.events, 0, t.events.size());
-  char tag = 0;
-  ControlSample s;
   // control periods before the first measurement (none today), then the measurement
-  while (r.get(tag) && tag == 'C') {
-    if (!(r.get(s.t_s) && r.get(s.x_command_m) && r.get(s.x_measured_m) && r.get(s.theta_rad)))
-      break;
-    if (observer_ != nullptr) observer_->on_control_step(s);
-  }
+  const char tag = play_control_periods(r, observer_);
   Observation o;
   std::int64_t wall = 0;
   if (tag != 'R' || !r.get_obs(o) || !r.get(wall))
@@ -320,13 +320,7 @@ StepResult ReplayEnv::step(double u_m, core::Rng& /*rng*/) {
   const Trial& t = trials_[next_trial_ - 1];
   ++decision_;
   Reader r(t.events, at_, t.events.size());
-  char tag = 0;
-  ControlSample s;
-  while (r.get(tag) && tag == 'C') {
-    if (!(r.get(s.t_s) && r.get(s.x_command_m) && r.get(s.x_measured_m) && r.get(s.theta_rad)))
-      break;
-    if (observer_ != nullptr) observer_->on_control_step(s);
-  }
+  const char tag = play_control_periods(r, observer_);
   double u_rec = 0.0;
   std::uint8_t status = 0;
   std::int32_t steps = 0;

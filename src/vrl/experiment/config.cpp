@@ -58,6 +58,20 @@ envs::HardwareParams calibrated_hardware() {
   return hw;
 }
 
+namespace {
+
+// the one place a config is read: every key checked, none unknown, every value validated
+Config config_from_table(const toml::table& table, const std::string& source) {
+  Config c;
+  core::TomlReader reader(table, source);
+  visit(reader, c);
+  reader.reject_unknown_keys();
+  validate(c);
+  return c;
+}
+
+}  // namespace
+
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
   toml::table table;
   std::string source = "defaults";
@@ -67,22 +81,11 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   }
   for (const auto& o : overrides) core::apply_override(table, o);
   if (!overrides.empty()) source += " (with --set)";
-  Config c;
-  core::TomlReader reader(table, source);
-  visit(reader, c);
-  reader.reject_unknown_keys();
-  validate(c);
-  return c;
+  return config_from_table(table, source);
 }
 
 Config config_from_text(const std::string& toml_text, const std::string& source) {
-  const toml::table table = core::parse_toml_text(toml_text, source);
-  Config c;
-  core::TomlReader reader(table, source);
-  visit(reader, c);
-  reader.reject_unknown_keys();
-  validate(c);
-  return c;
+  return config_from_table(core::parse_toml_text(toml_text, source), source);
 }
 
 std::string to_toml(const Config& c) {

@@ -18,6 +18,7 @@
 
 #include "vrl/core/check.h"
 #include "vrl/core/files.h"
+#include "vrl/core/fnv1a.h"
 #include "vrl/core/units.h"
 #include "vrl/envs/io_record.h"
 #include "vrl/experiment/provenance.h"
@@ -125,12 +126,7 @@ learning::State to_state(const envs::Observation& o) {
 }  // namespace
 
 std::string config_hash(const std::string& toml_text) {
-  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a, 64 bits
-  for (const char ch : toml_text) {
-    h ^= static_cast<unsigned char>(ch);
-    h *= 1099511628211ULL;
-  }
-  return fmt::format("fnv1a64:{:016x}", h);
+  return fmt::format("fnv1a64:{:016x}", core::fnv1a(toml_text.data(), toml_text.size()));
 }
 
 void claim_out_dir(const fs::path& dir, bool force, const std::function<bool(const fs::path&, bool)>& ours,

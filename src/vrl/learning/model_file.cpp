@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "vrl/core/check.h"
+#include "vrl/core/fnv1a.h"
 #include "vrl/core/files.h"
 
 namespace vrl::learning {
@@ -23,14 +24,7 @@ constexpr char kMagic[8] = {'V', 'R', 'L', 'M', 'O', 'D', 'E', 'L'};
 // 10^7 units of 6 doubles, the most parse_model accepts, and the header
 constexpr std::uintmax_t kMaxFileBytes = 10'000'000ull * 6 * sizeof(double) + (64u << 20);
 
-std::uint64_t fnv1a(const char* data, std::size_t n) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+using core::fnv1a;
 
 template <class T>
 void put(std::string& out, const T& v) {
