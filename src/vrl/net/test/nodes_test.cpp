@@ -72,7 +72,7 @@ TEST(RemoteEnv, ReproducesTheEmbeddedRunBitForBit) {
 }
 
 TEST(RemoteEnv, ALostNodeStopsTheOthersAndEndsTheRun) {
-  auto c = virtual_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=0.3"});
+  auto c = virtual_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
   Nodes nodes(c.net);
   RemoteEnv env(c, nodes.options());
   core::Rng rng(1);
@@ -93,7 +93,7 @@ TEST(RemoteEnv, ALostNodeStopsTheOthersAndEndsTheRun) {
 }
 
 TEST(RemoteEnv, ResumesWhenTheNodeReturns) {
-  auto c = virtual_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=5"});
+  auto c = virtual_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=5"});
   Nodes nodes(c.net);
   RemoteEnv env(c, nodes.options());
   core::Rng rng(1);

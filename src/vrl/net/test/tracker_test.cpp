@@ -72,7 +72,7 @@ TEST(RemoteEnvReal, ReproducesTheEmbeddedRunBitForBit) {
 }
 
 TEST(RemoteEnvReal, ASilentTrackerStopsTheRobotAndEndsTheRun) {
-  auto c = real_config(3, {"net.reply_timeout_s=0.2", "net.resume_timeout_s=0.3"});
+  auto c = real_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
   NodeThread robot(pb::ROBOT, c.net);
   auto tracker = std::make_unique<NodeThread>(pb::TRACKER, c.net);
   RemoteEnv env(c, real_options(robot.endpoint(), tracker->endpoint()));

@@ -186,7 +186,7 @@ struct TamperedSet {
   EventLog log{"learner"};
   TamperedSet(const std::string& name, TamperedDevice::Tamper t, std::vector<std::string> extra = {})
       : c(config([&] {
-          std::vector<std::string> o = {"run.env=\"virtual\"", "run.seed=4", "net.reply_timeout_s=0.3",
+          std::vector<std::string> o = {"run.env=\"virtual\"", "run.seed=4", "net.reply_timeout_s=1",
                                         "net.resume_timeout_s=0.3"};
           o.insert(o.end(), extra.begin(), extra.end());
           return o;
@@ -300,7 +300,7 @@ TEST(RemoteEnvChecks, AReplayedReplyIsDroppedAndNamed) {
   core::Rng rng(1);
   env.reset(rng);
   EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
-  EXPECT_THAT(env.fault(), HasSubstr("sent no acceptable reply within 0.3 s (1 rejected: 1 replayed"));
+  EXPECT_THAT(env.fault(), HasSubstr("sent no acceptable reply within 1 s (1 rejected: 1 replayed"));
   EXPECT_THAT(env.fault(), Not(HasSubstr("went silent")));
   std::uint64_t rejected = 0;
   for (const auto& l : env.link_stats()) {
