@@ -41,9 +41,23 @@ void validate(const HardwareParams& p, const TimingParams& t) {
 
 std::uint64_t sensor_seed(std::uint64_t run_seed) { return run_seed * 0x9e3779b97f4a7c15ULL + 0x5eed; }
 
+namespace {
+
+// What every composition needs, whatever its pieces (the stand-ins also check the arm's model): a
+// lab's composition must throw for bad timing before steps_per aborts. The estimators check
+// their own parameters when built.
+const TaskParams& validated(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw) {
+  validate(task, timing);
+  devices::validate(hw.device);  // its rate sizes the hand fit
+  core::require(hw.warmup_s >= 0.0 && hw.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", hw.warmup_s);
+  return task;
+}
+
+}  // namespace
+
 ArmEnvBase::ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                        std::uint64_t run_seed, robot::Arm& arm, Plant& plant)
-    : task_(task),
+    : task_(validated(task, timing, hw)),
       timing_(timing),
       hw_(hw),
       arm_(arm),
@@ -122,7 +136,6 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
   return r;
 }
 
-namespace detail {
 namespace {
 
 // the arm the stage's world is built with, after every setting is checked; its reach must cover
@@ -160,16 +173,12 @@ void RealStandIns::PolePlant::physics_step(double t_s, bool hold, core::Rng& rng
   tracker_.sample(t_s, {hand, tip}, rng);
 }
 
-}  // namespace detail
+VirtualComposition::VirtualComposition(const TaskParams& task, const TimingParams& timing,
+                                       const HardwareParams& hw, std::uint64_t run_seed, robot::Arm& arm,
+                                       devices::InputDevice& device, Plant& plant)
+    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(device), space_(task, timing, hw) {}
 
-VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
-                       std::uint64_t run_seed)
-    : VirtualStandIns(task, timing, hw),
-      ArmEnvBase(task, timing, hw, run_seed, arm, plant),
-      input_(device),
-      space_(task, timing, hw) {}
-
-void VirtualEnv::begin(double theta0_rad, core::Rng&) {
+void VirtualComposition::begin(double theta0_rad, core::Rng&) {
   // a trial restarts simulated time, so the device restarts its schedule
   input_.deactivate();
   input_.configure();
@@ -177,32 +186,37 @@ void VirtualEnv::begin(double theta0_rad, core::Rng&) {
   space_.begin(theta0_rad);
 }
 
-void VirtualEnv::deliver(double t_s) { space_.on_reading(input_.latest(t_s)); }
+void VirtualComposition::deliver(double t_s) { space_.on_reading(input_.latest(t_s)); }
 
-bool VirtualEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
+bool VirtualComposition::measure(double t_s, Observation& obs, double& x_measured_m) {
   return space_.measure(t_s, input_.latest(t_s), obs, x_measured_m);
 }
 
-RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
-                 std::uint64_t run_seed)
-    : RealStandIns(task, timing, hw),
-      ArmEnvBase(task, timing, hw, run_seed, arm, plant),
-      input_(tracker),
-      space_(hw.pendulum_estimator) {}
+RealComposition::RealComposition(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                                 std::uint64_t run_seed, robot::Arm& arm, devices::MotionTracker& tracker,
+                                 Plant& plant)
+    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(tracker), space_(hw.pendulum_estimator) {}
 
-void RealEnv::begin(double, core::Rng&) {
+void RealComposition::begin(double, core::Rng&) {
   input_.deactivate();
   input_.configure();
   input_.activate();
   space_.begin();
 }
 
-void RealEnv::deliver(double t_s) {
+void RealComposition::deliver(double t_s) {
   while (input_.poll(t_s, frame_)) space_.on_frame(frame_);
 }
 
-bool RealEnv::measure(double t_s, Observation& obs, double& x_measured_m) {
+bool RealComposition::measure(double t_s, Observation& obs, double& x_measured_m) {
   return space_.measure(t_s, obs, x_measured_m);
 }
+
+VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                       std::uint64_t run_seed)
+    : VirtualStandIns(task, timing, hw), VirtualComposition(task, timing, hw, run_seed, arm, device, plant) {}
+
+RealEnv::RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw, std::uint64_t run_seed)
+    : RealStandIns(task, timing, hw), RealComposition(task, timing, hw, run_seed, arm, tracker, plant) {}
 
 }  // namespace vrl::envs

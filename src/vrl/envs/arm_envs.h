@@ -1,10 +1,10 @@
 #pragma once
-// The compositions with a simulated real robot in the loop:
-//   virtual: the MuJoCo arm moves the haptic device; eq. (1) is driven by the measured hand.
-//   real:    the MuJoCo arm carries a MuJoCo pole, seen only through the motion tracker.
-// The step loop (ArmEnvBase) meets the pieces only through robot::Arm, devices::InputDevice,
-// devices::MotionTracker and a Plant (the simulation's own clock); the stand-ins are built in
-// the constructors alone.
+// The compositions with a real robot in the loop:
+//   virtual: the arm moves the haptic device; eq. (1) is driven by the measured hand.
+//   real:    the arm carries the pole, seen only through the motion tracker.
+// VirtualComposition and RealComposition hold each stage's logic and meet the pieces only through
+// robot::Arm, devices::InputDevice, devices::MotionTracker and a Plant, so a lab runs its own
+// classes through them. VirtualEnv and RealEnv are those compositions over the MuJoCo stand-ins.
 
 #include <cstdint>
 #include <string>
@@ -79,7 +79,8 @@ class ArmEnvBase : public Env {
   std::string_view fault() const override { return fault_; }
 
  protected:
-  /// `arm` and `plant` must outlive the environment.
+  /// Validates the settings (throws core::InputError). `arm` and `plant` must outlive the
+  /// environment.
   ArmEnvBase(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw, std::uint64_t run_seed,
              robot::Arm& arm, Plant& plant);
   /// Starts the sensors for a trial whose initial angle is theta0.
@@ -107,10 +108,50 @@ class ArmEnvBase : public Env {
   std::string fault_;
 };
 
-namespace detail {
+/// The virtual stage over any arm and input device: the arm moves the device, and eq. (1) is
+/// driven by the device's readings (envs::VirtualSpace). Each trial configures and activates the
+/// arm (hand at rest at x = 0) and the device, then runs the sensors for hardware.warmup_s on
+/// the held hand before the first decision. `arm`, `device` and `plant` are used only through
+/// their interfaces and must outlive the composition. Throws core::InputError for bad settings.
+class VirtualComposition : public ArmEnvBase {
+ public:
+  VirtualComposition(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                     std::uint64_t run_seed, robot::Arm& arm, devices::InputDevice& device, Plant& plant);
+  std::string_view name() const override { return "virtual"; }
 
-// The stand-ins of each composition, built (and the config validated) before ArmEnvBase is
-// given references to them.
+ private:
+  void begin(double theta0_rad, core::Rng& rng) final;
+  void deliver(double t_s) final;
+  bool measure(double t_s, Observation& obs, double& x_measured_m) final;
+
+  devices::InputDevice& input_;
+  VirtualSpace space_;
+};
+
+/// The real stage over any arm and motion tracker: the arm carries the pole, seen only through
+/// the tracker's frames (envs::RealSpace, the pendulum estimator). The trial's lifecycle is the
+/// virtual stage's, with the tracker in place of the device. `arm`, `tracker` and `plant` are
+/// used only through their interfaces and must outlive the composition. Throws
+/// core::InputError for bad settings.
+class RealComposition : public ArmEnvBase {
+ public:
+  RealComposition(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
+                  std::uint64_t run_seed, robot::Arm& arm, devices::MotionTracker& tracker, Plant& plant);
+  std::string_view name() const override { return "real"; }
+
+ private:
+  void begin(double theta0_rad, core::Rng& rng) final;
+  void deliver(double t_s) final;
+  bool measure(double t_s, Observation& obs, double& x_measured_m) final;
+
+  devices::MotionTracker& input_;
+  RealSpace space_;
+  devices::TrackerFrame frame_;
+};
+
+/// The stand-ins of the virtual stage: the MuJoCo arm, the simulated haptic device, and the
+/// plant that steps the one and shows the other the hand. Construction validates the settings
+/// and checks that the arm's reach covers the failure region (throws core::InputError).
 struct VirtualStandIns {
   VirtualStandIns(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw);
   robot::SimArm arm;
@@ -127,6 +168,9 @@ struct VirtualStandIns {
   } plant{arm, device};
 };
 
+/// The stand-ins of the real stage: the MuJoCo arm carrying the MuJoCo pole, the simulated
+/// tracker, and the plant that steps the one and shows the other the markers. Construction
+/// checks what VirtualStandIns' does.
 struct RealStandIns {
   RealStandIns(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw);
   robot::SimArm arm;
@@ -143,43 +187,20 @@ struct RealStandIns {
   } plant{arm, tracker};
 };
 
-}  // namespace detail
-
-/// The virtual stage embedded: the MuJoCo arm moves the simulated haptic device, and eq. (1) is
-/// driven by the device's readings.
-class VirtualEnv final : private detail::VirtualStandIns, public ArmEnvBase {
+/// The virtual stage embedded: VirtualComposition over the stand-ins.
+class VirtualEnv final : private VirtualStandIns, public VirtualComposition {
  public:
   VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
              std::uint64_t run_seed = 1);
-  std::string_view name() const override { return "virtual"; }
-
- private:
-  void begin(double theta0_rad, core::Rng& rng) override;
-  void deliver(double t_s) override;
-  bool measure(double t_s, Observation& obs, double& x_measured_m) override;
-
-  devices::InputDevice& input_;
-  VirtualSpace space_;
 };
 
-/// The real stage embedded: the MuJoCo arm carries a MuJoCo pole, seen only through the
-/// simulated tracker.
-class RealEnv final : private detail::RealStandIns, public ArmEnvBase {
+/// The real stage embedded: RealComposition over the stand-ins.
+class RealEnv final : private RealStandIns, public RealComposition {
  public:
   RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
           std::uint64_t run_seed = 1);
-  std::string_view name() const override { return "real"; }
   /// Simulator truth, for tests and the estimator's error only; the learner never sees it.
   double true_theta_rad() const { return arm.world().pole_theta_rad(); }
-
- private:
-  void begin(double theta0_rad, core::Rng& rng) override;
-  void deliver(double t_s) override;
-  bool measure(double t_s, Observation& obs, double& x_measured_m) override;
-
-  devices::MotionTracker& input_;
-  RealSpace space_;
-  devices::TrackerFrame frame_;
 };
 
 }  // namespace vrl::envs

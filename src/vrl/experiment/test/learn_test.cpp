@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vrl/core/check.h"
+#include "vrl/envs/arm_envs.h"
 #include "vrl/learning/model_file.h"
 #include "vrl/test_util/files.h"
 #include "crash_at.h"
@@ -111,6 +112,43 @@ TEST(Learn, ArmEnvironmentsAreDeterministicToo) {
     }
     for (const auto& d : {a, b}) fs::remove_all(d);
   }
+}
+
+// A lab's own arm class, here one that forwards to the stand-in: docs/hardware.md section 3.
+class ForwardingArm final : public robot::Arm {
+ public:
+  explicit ForwardingArm(robot::Arm& inner) : inner_(inner) {}
+  void configure() override { inner_.configure(); }
+  void activate(double home_x_m) override { inner_.activate(home_x_m); }
+  void deactivate() override { inner_.deactivate(); }
+  void estop(std::string_view reason) override { inner_.estop(reason); }
+  core::Lifecycle state() const override { return inner_.state(); }
+  std::string_view error() const override { return inner_.error(); }
+  void command(const robot::SetPoint& sp) override { inner_.command(sp); }
+  robot::HandMeasurement measure() const override { return inner_.measure(); }
+
+ private:
+  robot::Arm& inner_;
+};
+
+// the example of docs/hardware.md section 3: one's own arm through the composition and
+// run_learning writes the run make_env's environment writes
+TEST(Learn, OwnArmThroughTheCompositionWritesTheEmbeddedRun) {
+  const auto a = fresh_dir("own_arm"), b = fresh_dir("own_arm_embedded");
+  Config c = small(8);
+  c.run.env = EnvKind::kVirtual;
+  envs::VirtualStandIns sim(c.task, c.timing, c.hardware);
+  ForwardingArm arm(sim.arm);
+  envs::VirtualComposition env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed), arm,
+                               sim.device, sim.plant);
+  RunOptions o;
+  o.out_dir = a.string();
+  run_learning(c, env, o);
+  run(c, b);
+  for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "trace.csv"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+  for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
 TEST(Learn, ContinuesFromAModelAndRecordsWhereItCameFrom) {
