@@ -61,7 +61,7 @@ int run_study(const StudyArgs& a) {
   apply_engine_flags(a.engine, opt.engine, opt.slurm);
   opt.on_message = [&](const std::string& m) { progress.message(m); };
   // quiet, the observers still say what a pending stop waits for
-  opt.observer_for = [&](const std::string& c, int s, const std::string& st) {
+  opt.observer_for = [&](const std::string& c, int s, experiment::EnvKind st) {
     return progress.observer_for(c, s, st);
   };
   opt.on_stage_end = [&](const experiment::StageResult& r) { progress.stage_end(r); };

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -35,14 +34,6 @@ struct SweepArgs {
   EngineFlags engine;
 };
 
-std::vector<std::string> split_chain(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string s;
-  while (std::getline(ss, s, ',')) out.push_back(s);
-  return out;
-}
-
 int run_sweep_command(const SweepArgs& a) {
   experiment::SweepSpec spec;
   if (!a.file.empty()) experiment::read_sweep_file(a.file, spec);
@@ -51,8 +42,12 @@ int run_sweep_command(const SweepArgs& a) {
   experiment::SweepOptions opt;
   opt.out_dir = a.out;
   opt.config_path = a.config;
-  opt.stages = !a.chain.empty() ? split_chain(a.chain)
-                                : std::vector<std::string>{a.env.empty() ? "sim" : a.env};
+  // parsed once here; --env's names are checked by its option
+  if (!a.chain.empty()) {
+    opt.stages = experiment::parse_chain(a.chain);
+  } else if (!a.env.empty()) {
+    from_string(a.env, opt.stages.front());
+  }
   opt.seeds = a.seeds;
   opt.first_seed = a.first_seed;
   opt.resume = a.resume;
@@ -66,7 +61,7 @@ int run_sweep_command(const SweepArgs& a) {
   ro.stop_now = &g_stop_now;
   ro.command_line = g_command_line;
   apply_engine_flags(a.engine, ro.engine, ro.slurm);
-  ro.observer_for = [&](const std::string& c, int s, const std::string& st) {
+  ro.observer_for = [&](const std::string& c, int s, experiment::EnvKind st) {
     return progress.observer_for(c, s, st);
   };
   ro.on_stage_end = [&](const experiment::StageResult& r) { progress.stage_end(r); };
@@ -86,7 +81,7 @@ int run_sweep_command(const SweepArgs& a) {
                 progress.resumed_count());
   }
   std::printf("trials per cell (median, range over %d seeds; last stage %s)\n", a.seeds,
-              opt.stages.back().c_str());
+              std::string(experiment::to_string(opt.stages.back())).c_str());
   for (const auto& c : table["cells"]) {
     const auto& st = c["stages"].back();
     std::printf("  %-40s median %s  range %s to %s  (%d of %d met the stop rule)\n",

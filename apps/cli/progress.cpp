@@ -98,16 +98,16 @@ void ProgressLine::finish() {
 StudyProgress::StudyProgress(int total_stages, bool quiet, std::string label)
     : total_(total_stages), quiet_(quiet), label_(std::move(label)), tty_(isatty(STDERR_FILENO) != 0) {}
 
-experiment::RunObserver* StudyProgress::observer_for(const std::string& cond, int seed, const std::string& stage) {
+experiment::RunObserver* StudyProgress::observer_for(const std::string& cond, int seed, experiment::EnvKind stage) {
   std::lock_guard<std::mutex> lock(mu_);
-  observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, stage));
+  observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, experiment::to_string(stage)));
   return &observers_.back();
 }
 
 void StudyProgress::stage_end(const experiment::StageResult& r) {
   std::lock_guard<std::mutex> lock(mu_);
   ++done_;
-  const std::string key = fmt::format("{}/s{}/{}", r.condition, r.seed, r.stage);
+  const std::string key = fmt::format("{}/s{}/{}", r.condition, r.seed, experiment::to_string(r.stage));
   running_.erase(key);
   if (r.resumed) {
     ++resumed_;

@@ -50,7 +50,7 @@ class StudyProgress {
   StudyProgress(int total_stages, bool quiet, std::string label = "study");
   /// A line of its own (the engine's: a Slurm job's id, ...), printed even when quiet.
   void message(const std::string& text);
-  experiment::RunObserver* observer_for(const std::string& cond, int seed, const std::string& stage);
+  experiment::RunObserver* observer_for(const std::string& cond, int seed, experiment::EnvKind stage);
   /// Every stage's end, run or taken from an earlier run (StudyOptions::on_stage_end).
   void stage_end(const experiment::StageResult& r);
   int resumed_count() const { return resumed_; }

@@ -20,6 +20,14 @@ void from_string(std::string_view text, EnvKind& out) {
   core::parse_choice("run.env", text, kEnvNames, out);
 }
 
+std::optional<EnvKind> find_env_kind(std::string_view text) { return core::find_choice<EnvKind>(text, kEnvNames); }
+
+std::vector<std::string> stage_names(const std::vector<EnvKind>& stages) {
+  std::vector<std::string> out;
+  for (const EnvKind e : stages) out.emplace_back(to_string(e));
+  return out;
+}
+
 std::string_view to_string(Clock c) { return kClockNames[static_cast<std::size_t>(c)]; }
 
 void from_string(std::string_view text, Clock& out) {

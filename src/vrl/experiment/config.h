@@ -2,6 +2,7 @@
 // The whole configuration of a run: plain structs with defaults, read and written in one place.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,6 +33,10 @@ enum class EnvKind {
 std::string_view to_string(EnvKind e);
 /// Parses run.env; throws core::InputError for an unknown name.
 void from_string(std::string_view text, EnvKind& out);
+/// The environment named `text`, or nothing for a name that is none.
+std::optional<EnvKind> find_env_kind(std::string_view text);
+/// The names of a chain of stages, as folders, JSON and pages write them.
+std::vector<std::string> stage_names(const std::vector<EnvKind>& stages);
 
 /// How the networked nodes keep time (net.clock).
 enum class Clock {

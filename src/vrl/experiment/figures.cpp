@@ -87,7 +87,7 @@ std::vector<std::string> write_study_figures(const fs::path& root, const std::ve
   // hold times from 0 up to the longest one held: a short run is not squashed under 600 s
   const std::string axes = "set grid\nset xrange [1:*]\nset autoscale xfixmax\nset yrange [0:*]\nset ylabel 'hold time [s]'\n";
   for (const auto& c : conds) {
-    if (std::find(c.stages.begin(), c.stages.end(), "virtual") == c.stages.end()) continue;
+    if (std::find(c.stages.begin(), c.stages.end(), EnvKind::kVirtual) == c.stages.end()) continue;
     script("fig6_virtual_learning",
            "set title 'Learning in virtual space (Fig. 6): " + c.name + ", every seed'\nset xlabel 'trial'\n" + axes +
                "set key top left\nplot " + seed_curves(root, c.name, "virtual", first_seed, seeds),

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -16,6 +17,7 @@
 #include <sstream>
 #include <system_error>
 #include <thread>
+#include <tuple>
 
 #include "vrl/core/check.h"
 #include "vrl/core/cpus.h"
@@ -96,16 +98,18 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c,
   }
 }
 
-Config stage_config(const Chain& chain, const std::string& stage) {
+Config stage_config(const Chain& chain, EnvKind stage) {
   Config c = chain.config;
-  from_string(stage, c.run.env);
+  c.run.env = stage;
   c.run.seed = chain.seed;
   return c;
 }
 
 void sort_results(std::vector<StageResult>& results) {
   std::sort(results.begin(), results.end(), [](const StageResult& a, const StageResult& b) {
-    return std::tie(a.condition, a.seed, a.stage) < std::tie(b.condition, b.seed, b.stage);
+    // by the stage's name, the order the tables have always listed stages in
+    return std::make_tuple(std::cref(a.condition), a.seed, to_string(a.stage)) <
+           std::make_tuple(std::cref(b.condition), b.seed, to_string(b.stage));
   });
 }
 
@@ -289,7 +293,7 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
     for (const Chain* ch : pending) {
       plan["chains"].push_back({{"name", ch->name},
                                 {"seed", ch->seed},
-                                {"stages", ch->stages},
+                                {"stages", stage_names(ch->stages)},
                                 {"config", to_toml(ch->config)}});
     }
     write_file_atomically(sub / "plan.json", plan.dump(1) + "\n");
@@ -350,14 +354,16 @@ RunnerResult run_slurm(const std::vector<Chain>& chains, const RunnerOptions& op
         for (int i = 0; i < submitted; ++i) {
           if (status.count(i)) continue;
           std::istringstream in(read_all(sub / "status" / (std::to_string(i) + ".progress")));
-          std::string stage;
+          std::string name;
           TrialRecord rec;
           RunSummary so_far;
-          if (!(in >> stage >> rec.trial >> so_far.best_hold_s) || seen_progress[i] == in.str()) continue;
+          if (!(in >> name >> rec.trial >> so_far.best_hold_s) || seen_progress[i] == in.str()) continue;
+          const auto stage = find_env_kind(name);
+          if (!stage) continue;
           seen_progress[i] = in.str();
           const Chain& ch = *pending[static_cast<std::size_t>(i)];
           so_far.trials = rec.trial;
-          if (RunObserver* o = opt.observer_for(ch.name, ch.seed, stage)) o->on_trial(rec, so_far);
+          if (RunObserver* o = opt.observer_for(ch.name, ch.seed, *stage)) o->on_trial(rec, so_far);
         }
       }
       for (const auto& [i, code] : status) {
@@ -444,9 +450,9 @@ Engine parse_engine(const std::string& name) {
   throw core::InputError(fmt::format("--engine must be local or slurm (got '{}')", name));
 }
 
-std::string stage_dir(const std::string& root, const std::string& chain, int seed,
-                      const std::string& stage) {
-  return (fs::path(root) / "runs" / chain / fmt::format("seed{}", seed) / stage).string();
+std::string stage_dir(const std::string& root, const std::string& chain, int seed, EnvKind stage) {
+  return (fs::path(root) / "runs" / chain / fmt::format("seed{}", seed) / to_string(stage))
+      .string();
 }
 
 bool is_runner_file(const fs::path& rel, bool is_folder, const std::vector<std::string>& names) {
@@ -523,7 +529,16 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
   try {
     chain.name = jc.at("name").get<std::string>();
     chain.seed = jc.at("seed").get<int>();
-    chain.stages = jc.at("stages").get<std::vector<std::string>>();
+    for (const auto& name : jc.at("stages").get<std::vector<std::string>>()) {
+      const auto stage = find_env_kind(name);
+      if (!stage) {
+        throw core::InputError(
+            fmt::format("task: chain {} of '{}' names the stage '{}', which is not "
+                        "one of sim, virtual, real",
+                        index, plan_path, name));
+      }
+      chain.stages.push_back(*stage);
+    }
     // the config travels as TOML, read back as a config file is
     chain.config = config_from_text(jc.at("config").get<std::string>(),
                                     fmt::format("{} (chain {}'s config)", plan_path, index));
@@ -541,24 +556,25 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
   opt.command_line = command_line;
   opt.on_stage_end = [](const StageResult& r) {
     std::printf("vrl task: %s seed %d %s: %d trials%s%s\n", r.condition.c_str(), r.seed,
-                r.stage.c_str(), r.summary.trials, r.summary.reached ? "" : " (stop rule not met)",
-                r.resumed ? " (earlier run)" : "");
+                std::string(to_string(r.stage)).c_str(), r.summary.trials,
+                r.summary.reached ? "" : " (stop rule not met)", r.resumed ? " (earlier run)" : "");
     std::fflush(stdout);
   };
   // the trial in progress, for the engine's progress line: at most once a second, whole
   struct ProgressFile final : RunObserver {
     fs::path path;
-    std::string stage;
+    EnvKind stage = EnvKind::kSim;
     std::chrono::steady_clock::time_point last{};
     void on_trial(const TrialRecord& r, const RunSummary& s) override {
       const auto now = std::chrono::steady_clock::now();
       if (now - last < std::chrono::seconds(1) && !s.reached) return;
       last = now;
-      write_file_atomically(path, fmt::format("{} {} {:.2f}\n", stage, r.trial, s.best_hold_s));
+      write_file_atomically(
+          path, fmt::format("{} {} {:.2f}\n", to_string(stage), r.trial, s.best_hold_s));
     }
   } progress;
   progress.path = fs::path(plan_path).parent_path() / "status" / (std::to_string(index) + ".progress");
-  opt.observer_for = [&progress](const std::string&, int, const std::string& stage) -> RunObserver* {
+  opt.observer_for = [&progress](const std::string&, int, EnvKind stage) -> RunObserver* {
     progress.stage = stage;
     progress.last = {};
     return &progress;

@@ -20,13 +20,15 @@ namespace vrl::experiment {
 struct Chain {
   std::string name;                 ///< a condition of Table 1 or a sweep's cell
   Config config;                    ///< every stage's settings but run.env and run.seed
-  std::vector<std::string> stages;  ///< environments: sim, virtual, real
+  std::vector<EnvKind> stages;      ///< the environment of each stage
   int seed = 0;
 };
 
 /// One stage's result, as the tables need it.
 struct StageResult {
-  std::string condition, stage, dir;  ///< condition: the chain's name
+  std::string condition;  ///< the chain's name
+  EnvKind stage = EnvKind::kSim;
+  std::string dir;
   int seed = 0;
   RunSummary summary;
   bool resumed = false;  ///< taken from a finished run in its folder (RunnerOptions::resume)
@@ -61,10 +63,8 @@ struct RunnerOptions {
   std::string command_line;  ///< recorded in every stage's summary.json
   // Hooks, each may be empty; called from the thread that runs the stage (local) or the
   // waiting thread (slurm), outside the step loop. Chains run in parallel.
-  std::function<RunObserver*(const std::string& chain, int seed, const std::string& stage)>
-      observer_for;
-  std::function<envs::ControlObserver*(const std::string& chain, int seed,
-                                       const std::string& stage)>
+  std::function<RunObserver*(const std::string& chain, int seed, EnvKind stage)> observer_for;
+  std::function<envs::ControlObserver*(const std::string& chain, int seed, EnvKind stage)>
       control_observer_for;
   /// A stage has ended (run, or taken from its folder).
   std::function<void(const StageResult&)> on_stage_end;
@@ -73,7 +73,8 @@ struct RunnerOptions {
 };
 
 struct RunnerResult {
-  std::vector<StageResult> results;  ///< every stage of every chain, sorted by (chain, seed, stage)
+  /// Every stage of every chain, sorted by (chain, seed, stage name).
+  std::vector<StageResult> results;
   int workers = 0;                   ///< local: threads; slurm: array tasks submitted
   std::string engine;
 };
@@ -88,8 +89,7 @@ RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& o
 double median(std::vector<double> values);
 
 /// The stage's folder under a study or sweep's root.
-std::string stage_dir(const std::string& root, const std::string& chain, int seed,
-                      const std::string& stage);
+std::string stage_dir(const std::string& root, const std::string& chain, int seed, EnvKind stage);
 
 /// Whether `rel` (under a study or sweep root) is a file or folder the runner writes for chains
 /// named one of `names`: runs/NAME/seedN/STAGE/<run files> and slurm/<submission>/...

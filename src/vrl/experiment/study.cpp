@@ -46,9 +46,9 @@ bool is_study_file(const fs::path& rel, bool is_folder) {
 }  // namespace
 
 std::vector<Condition> table1_conditions() {
-  return {{"real_only", {"real"}, 1021},
-          {"sim_then_real", {"sim", "real"}, 401},
-          {"virtual_then_real", {"virtual", "real"}, 11}};
+  return {{"real_only", {EnvKind::kReal}, 1021},
+          {"sim_then_real", {EnvKind::kSim, EnvKind::kReal}, 401},
+          {"virtual_then_real", {EnvKind::kVirtual, EnvKind::kReal}, 11}};
 }
 
 nlohmann::json make_table1(const std::vector<StageResult>& results, const Config& base, int seeds) {
@@ -59,7 +59,7 @@ nlohmann::json make_table1(const std::vector<StageResult>& results, const Config
                    pre = nlohmann::json::array();
     for (const auto& r : results) {
       if (r.condition != c.name) continue;
-      if (r.stage == "real") {
+      if (r.stage == EnvKind::kReal) {
         trials.push_back(r.summary.trials);
         per_seed.push_back(r.summary.trials);
         reached.push_back(r.summary.reached);
@@ -75,7 +75,7 @@ nlohmann::json make_table1(const std::vector<StageResult>& results, const Config
                           {"min", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::min_element(trials.begin(), trials.end()))},
                           {"max", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::max_element(trials.begin(), trials.end()))},
                           {"paper", c.paper_trials},
-                          {"stages", c.stages}};
+                          {"stages", stage_names(c.stages)}};
     if (!pre.empty()) {
       row["first_stage_trials"] = pre;
       row["first_stage_median"] = median(prior);
@@ -147,7 +147,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   for (const auto& r : results) {
     stage_sum_s += r.summary.wall_s;
     resumed += r.resumed ? 1 : 0;
-    stage_times.push_back({{"condition", r.condition}, {"seed", r.seed}, {"stage", r.stage},
+    stage_times.push_back({{"condition", r.condition}, {"seed", r.seed}, {"stage", std::string(to_string(r.stage))},
                            {"trials", r.summary.trials}, {"steps", r.summary.steps},
                            {"wall_s", r.summary.wall_s}, {"resumed", r.resumed}});
   }
@@ -160,10 +160,10 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   // csv and markdown renderings of the same table
   std::string csv = "condition,seed,trials_real,reached,first_stage_trials\n";
   for (const auto& r : results) {
-    if (r.stage != "real") continue;
+    if (r.stage != EnvKind::kReal) continue;
     std::string pre;
     for (const auto& q : results) {
-      if (q.condition == r.condition && q.seed == r.seed && q.stage != "real") pre = std::to_string(q.summary.trials);
+      if (q.condition == r.condition && q.seed == r.seed && q.stage != EnvKind::kReal) pre = std::to_string(q.summary.trials);
     }
     csv += fmt::format("{},{},{},{},{}\n", r.condition, r.seed, r.summary.trials, r.summary.reached ? 1 : 0, pre);
   }
@@ -204,7 +204,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
                       resumed > 0 ? fmt::format(" ({} stages were taken from an earlier run)", resumed) : "",
                       stage_sum_s);
   for (const auto& r : results) {
-    page += fmt::format("| {} | {} | {} | {} | {} | {:.1f}{} |\n", r.condition, r.seed, r.stage, r.summary.trials,
+    page += fmt::format("| {} | {} | {} | {} | {} | {:.1f}{} |\n", r.condition, r.seed, to_string(r.stage), r.summary.trials,
                         r.summary.steps, r.summary.wall_s, r.resumed ? " (earlier run)" : "");
   }
   page += "\n";

@@ -18,7 +18,7 @@ namespace vrl::experiment {
 /// One condition of Table 1: the stages run in order, each continuing from the last model.
 struct Condition {
   std::string name;                 ///< real_only, sim_then_real, virtual_then_real
-  std::vector<std::string> stages;  ///< environments, the last one is always "real"
+  std::vector<EnvKind> stages;      ///< environments, the last one is always kReal
   double paper_trials;              ///< the paper's Table 1 value
 };
 
@@ -49,10 +49,9 @@ struct StudyOptions {
   // outside the step loop, so they may allocate; a stage's observers are then fed from that
   // thread only. Chains run in parallel, so hooks for different stages run at the same time.
   /// A stage's run observer (progress line, live view), asked for just before it starts.
-  std::function<RunObserver*(const std::string& condition, int seed, const std::string& stage)>
-      observer_for;
+  std::function<RunObserver*(const std::string& condition, int seed, EnvKind stage)> observer_for;
   /// A stage's control-period observer (the live view's pendulum, pacing), ditto.
-  std::function<envs::ControlObserver*(const std::string& condition, int seed, const std::string& stage)>
+  std::function<envs::ControlObserver*(const std::string& condition, int seed, EnvKind stage)>
       control_observer_for;
   /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
   /// or, with resume, when a finished stage has been taken from its folder.

@@ -295,6 +295,19 @@ std::vector<SweepCell> sweep_cells(const SweepSpec& spec) {
   return cells;
 }
 
+std::vector<EnvKind> parse_chain(const std::string& text) {
+  std::vector<EnvKind> out;
+  std::stringstream ss(text);
+  std::string s;
+  while (std::getline(ss, s, ',')) {
+    const auto stage = find_env_kind(s);
+    if (!stage)
+      throw core::InputError(fmt::format("sweep: stage '{}' is not one of sim, virtual, real", s));
+    out.push_back(*stage);
+  }
+  return out;
+}
+
 nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   if (opt.seeds < 1)
     throw core::InputError(fmt::format("sweep: --seeds must be >= 1 (got {})", opt.seeds));
@@ -304,11 +317,6 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
                                        opt.first_seed));
   }
   if (opt.stages.empty()) throw core::InputError("sweep: the chain has no stage");
-  for (const auto& s : opt.stages) {
-    if (s != "sim" && s != "virtual" && s != "real") {
-      throw core::InputError(fmt::format("sweep: stage '{}' is not one of sim, virtual, real", s));
-    }
-  }
   if (opt.resume && opt.force)
     throw core::InputError("sweep: --resume and --force exclude each other");
   const auto cells = sweep_cells(spec);
@@ -371,7 +379,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // the table: per cell and stage, the seeds' trials
-  std::map<std::pair<std::string, std::string>, std::vector<const StageResult*>> by;
+  std::map<std::pair<std::string, EnvKind>, std::vector<const StageResult*>> by;
   for (const auto& r : ran.results) by[{r.condition, r.stage}].push_back(&r);
   nlohmann::json jcells = nlohmann::json::array();
   std::string csv = "cell";
@@ -397,13 +405,13 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
                                 r->summary.reached ? "" : " (cap)");
         csv += cell.name;
         for (const auto& a : spec.axes) csv += fmt::format(",{}", cell_value(cell, a.key));
-        csv += fmt::format(",{},{},{},{}\n", r->seed, stage, r->summary.trials,
+        csv += fmt::format(",{},{},{},{}\n", r->seed, to_string(stage), r->summary.trials,
                            r->summary.reached ? 1 : 0);
       }
       const auto n_reached = std::count_if(reached.begin(), reached.end(),
                                            [](const nlohmann::json& b) { return b.get<bool>(); });
       nlohmann::json st = {
-          {"stage", stage},
+          {"stage", std::string(to_string(stage))},
           {"trials", per},
           {"reached", reached},
           {"n_reached", n_reached},
@@ -412,7 +420,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
                             : nlohmann::json(*std::min_element(t.begin(), t.end()))},
           {"max", t.empty() ? nlohmann::json(nullptr)
                             : nlohmann::json(*std::max_element(t.begin(), t.end()))}};
-      md += fmt::format("| {} | {} | {} | {} | {}–{} |\n", cell.name, stage, per_text,
+      md += fmt::format("| {} | {} | {} | {} | {}–{} |\n", cell.name, to_string(stage), per_text,
                         st["median"].dump(), st["min"].dump(), st["max"].dump());
       stages.push_back(std::move(st));
     }
@@ -429,7 +437,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
       {"cells", jcells},
       {"axes", axes},
       {"set", spec.sets},
-      {"chain", opt.stages},
+      {"chain", stage_names(opt.stages)},
       {"seeds", opt.seeds},
       {"first_seed", opt.first_seed},
       {"trial_cap", base.run.max_trials},
@@ -442,12 +450,13 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   write_file_atomically(root / "sweep.json", table.dump(2) + "\n");
   write_file_atomically(root / "sweep.csv", csv);
   write_file_atomically(root / "sweep.md", md);
-  const auto figs = write_sweep_figure(root, spec, cells, table, opt.stages.back());
+  const auto figs =
+      write_sweep_figure(root, spec, cells, table, std::string(to_string(opt.stages.back())));
   const auto rendered = render_figures(root, figs);
 
   std::string chain_text;
   for (const auto& s : opt.stages)
-    chain_text += fmt::format("{}{}", chain_text.empty() ? "" : " -> ", s);
+    chain_text += fmt::format("{}{}", chain_text.empty() ? "" : " -> ", to_string(s));
   std::string page = "# vrl sweep\n\n";
   page += fmt::format(
       "{} cells x {} seeds ({}–{}), chain {}; stop rule: {}; trial cap {} per stage. This run took "

@@ -46,10 +46,14 @@ void read_sweep_file(const std::string& path, SweepSpec& spec);
 /// characters other than letters, digits and ._+-= replaced by '_'.
 std::vector<SweepCell> sweep_cells(const SweepSpec& spec);
 
+/// The chain of stages "sim,real": names separated by commas. Throws core::InputError naming a
+/// stage that is not sim, virtual or real.
+std::vector<EnvKind> parse_chain(const std::string& text);
+
 struct SweepOptions {
   std::string out_dir = "runs/sweep";
   std::string config_path;                    ///< a TOML file, or empty for the defaults
-  std::vector<std::string> stages = {"sim"};  ///< the chain each cell runs for each seed
+  std::vector<EnvKind> stages = {EnvKind::kSim};  ///< the chain each cell runs for each seed
   int seeds = 5;
   int first_seed = 1;
   bool resume = false;

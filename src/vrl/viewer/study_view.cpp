@@ -10,8 +10,8 @@
 
 namespace vrl::viewer {
 
-std::string study_panel(const std::string& condition, int seed, const std::string& stage) {
-  return fmt::format("{}/seed{}/{}", condition, seed, stage);
+std::string study_panel(const std::string& condition, int seed, experiment::EnvKind stage) {
+  return fmt::format("{}/seed{}/{}", condition, seed, experiment::to_string(stage));
 }
 
 // one stage's panel and the observers chained in front of it; built up front, then touched
@@ -59,7 +59,7 @@ StudyView::StudyView(const ViewFlags& f, const experiment::Config& base, experim
     }
   }
   // read-only after this point, so the workers look stages up without a lock
-  const auto find = [this](const std::string& c, int s, const std::string& st) -> Stage* {
+  const auto find = [this](const std::string& c, int s, experiment::EnvKind st) -> Stage* {
     const auto name = study_panel(c, s, st);
     for (auto& p : stages_) {
       if (p->panel == name) return p.get();
@@ -68,7 +68,7 @@ StudyView::StudyView(const ViewFlags& f, const experiment::Config& base, experim
   };
   // the view comes after the hooks already there (the progress line), which still get every event
   options.observer_for = [find, prev = std::move(options.observer_for)](const std::string& c, int s,
-                                                                         const std::string& st) {
+                                                                         experiment::EnvKind st) {
     experiment::RunObserver* before = prev ? prev(c, s, st) : nullptr;
     Stage* p = find(c, s, st);
     if (p == nullptr) return before;
@@ -77,7 +77,7 @@ StudyView::StudyView(const ViewFlags& f, const experiment::Config& base, experim
   };
   // the panel sees a step before the pacer waits, so the page shows it at once
   options.control_observer_for = [find, paced = f.speed > 0.0, prev = std::move(options.control_observer_for)](
-                                     const std::string& c, int s, const std::string& st) {
+                                     const std::string& c, int s, experiment::EnvKind st) {
     envs::ControlObserver* before = prev ? prev(c, s, st) : nullptr;
     Stage* p = find(c, s, st);
     if (p == nullptr) return before;

@@ -16,7 +16,7 @@ namespace vrl::viewer {
 
 /// The panel of one stage: "condition/seedN/stage". The page groups the panels of one chain
 /// (the part before the last '/') side by side.
-std::string study_panel(const std::string& condition, int seed, const std::string& stage);
+std::string study_panel(const std::string& condition, int seed, experiment::EnvKind stage);
 
 /// Wires --view into a study. It creates every panel up front (creating one allocates; the
 /// order is seeds, then the table's conditions, then stages), prints "view: URL" on stdout on

@@ -89,7 +89,7 @@ TEST(Study, ResumeReusesFinishedStagesAndRunsTheRest) {
   o.resume = true;
   o.on_stage_end = [&](const StageResult& r) {
     std::lock_guard<std::mutex> lock(mu);
-    resumed[r.condition + "/" + std::to_string(r.seed) + "/" + r.stage] = r.resumed;
+    resumed[r.condition + "/" + std::to_string(r.seed) + "/" + std::string(to_string(r.stage))] = r.resumed;
   };
   const auto table = run_table1(c, o);
   ASSERT_EQ(resumed.size(), 10u);
@@ -141,7 +141,7 @@ std::map<std::string, int> resumed_trials(const Config& c, StudyOptions o) {
   std::map<std::string, int> out;  // -1 when the stage ran
   o.on_stage_end = [&](const StageResult& r) {
     std::lock_guard<std::mutex> lock(mu);
-    out[r.condition + "/" + r.stage] = r.resumed ? r.summary.trials : -1;
+    out[r.condition + "/" + std::string(to_string(r.stage))] = r.resumed ? r.summary.trials : -1;
   };
   run_table1(c, o);
   return out;
@@ -160,8 +160,8 @@ TEST(Study, ResumeNeverTakesAnEarlierRunsSummaryForACrashedOne) {
   run_table1(tiny(3), o);
   o.resume = true;
   CrashAt crash(2);
-  o.observer_for = [&](const std::string& cond, int, const std::string& stage) -> RunObserver* {
-    return cond == "sim_then_real" && stage == "sim" ? &crash : nullptr;
+  o.observer_for = [&](const std::string& cond, int, EnvKind stage) -> RunObserver* {
+    return cond == "sim_then_real" && stage == EnvKind::kSim ? &crash : nullptr;
   };
   EXPECT_THROW(run_table1(tiny(6), o), core::InputError);
   o.observer_for = nullptr;

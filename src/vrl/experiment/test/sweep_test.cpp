@@ -114,6 +114,13 @@ TEST(Sweep, ReadsASweepFileInItsOwnOrderAndNamesItsErrors) {
   fs::remove_all(dir);
 }
 
+TEST(Sweep, AChainIsParsedOnceAndABadStageNamed) {
+  EXPECT_EQ(parse_chain("sim,virtual,real"),
+            (std::vector<EnvKind>{EnvKind::kSim, EnvKind::kVirtual, EnvKind::kReal}));
+  EXPECT_THAT([] { parse_chain("sim,moon"); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::StrEq("sweep: stage 'moon' is not one of sim, virtual, real")));
+}
+
 TEST(Sweep, ABadCellIsRefusedBeforeAnythingRuns) {
   const auto dir = fresh_dir("vrl_sweep_bad");
   SweepSpec s;
@@ -136,7 +143,7 @@ TEST(Sweep, RunsEveryCellAndSeedAndTabulatesThem) {
   SweepOptions o;
   o.out_dir = dir.string();
   o.seeds = 2;
-  o.stages = {"sim", "virtual"};
+  o.stages = {EnvKind::kSim, EnvKind::kVirtual};
   o.runner.jobs = 2;
   const auto table = run_sweep(s, o);
   ASSERT_EQ(table["cells"].size(), 2u);

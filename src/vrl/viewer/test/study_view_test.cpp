@@ -72,10 +72,10 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
   for (const auto& p : kPanels) counts[p].sampled = &sampled[p];
   std::mutex mu;
   std::vector<experiment::StageResult> ended;
-  o.observer_for = [&](const std::string& cond, int s, const std::string& st) -> experiment::RunObserver* {
+  o.observer_for = [&](const std::string& cond, int s, experiment::EnvKind st) -> experiment::RunObserver* {
     return &counts.at(study_panel(cond, s, st));
   };
-  o.control_observer_for = [&](const std::string& cond, int s, const std::string& st) -> envs::ControlObserver* {
+  o.control_observer_for = [&](const std::string& cond, int s, experiment::EnvKind st) -> envs::ControlObserver* {
     return &counts.at(study_panel(cond, s, st));
   };
   o.on_stage_end = [&](const experiment::StageResult& r) {
@@ -150,7 +150,7 @@ TEST(StudyView, EveryStageHasAPanelThatReceivesFramesOverHttp) {
   ASSERT_EQ(ended.size(), 5u);
   for (const auto& r : ended) {
     const double simulated_s = static_cast<double>(r.summary.steps) * c.timing.control_dt_s;
-    EXPECT_GE(r.summary.wall_s, 0.9 * simulated_s / f.speed) << r.condition << " " << r.stage << ": paced";
+    EXPECT_GE(r.summary.wall_s, 0.9 * simulated_s / f.speed) << r.condition << " " << experiment::to_string(r.stage) << ": paced";
   }
   fs::remove_all(dir);
 }
