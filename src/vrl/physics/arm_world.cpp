@@ -52,17 +52,24 @@ struct Planar {
     double xx1, xx2, zz1, zz2;  // d(x,z)/d(q1,q2)
   };
 
-  Jac jac(double q1, double q2) const {
-    const double c1 = core::portable_cos(q1), s1 = core::portable_sin(q1);
-    const double c12 = core::portable_cos(q1 + q2), s12 = core::portable_sin(q1 + q2);
-    return {l1 * c1 + l2 * c12, l2 * c12, -l1 * s1 - l2 * s12, -l2 * s12};
+  // sines and cosines of q1 and q1 + q2, taken once for the Jacobian and its derivative
+  struct Trig {
+    double c1, s1, c12, s12;
+  };
+
+  static Trig trig(double q1, double q2) {
+    return {core::portable_cos(q1), core::portable_sin(q1), core::portable_cos(q1 + q2), core::portable_sin(q1 + q2)};
   }
 
+  Jac jac(const Trig& t) const {
+    return {l1 * t.c1 + l2 * t.c12, l2 * t.c12, -l1 * t.s1 - l2 * t.s12, -l2 * t.s12};
+  }
+  Jac jac(double q1, double q2) const { return jac(trig(q1, q2)); }
+
   // velocity-product terms Jdot * qdot of the hand (x, z)
-  std::array<double, 2> jdot_qdot(double q1, double q2, double v1, double v2) const {
+  std::array<double, 2> jdot_qdot(const Trig& t, double v1, double v2) const {
     const double w = v1 + v2;
-    return {-l1 * core::portable_sin(q1) * v1 * v1 - l2 * core::portable_sin(q1 + q2) * w * w,
-            -l1 * core::portable_cos(q1) * v1 * v1 - l2 * core::portable_cos(q1 + q2) * w * w};
+    return {-l1 * t.s1 * v1 * v1 - l2 * t.s12 * w * w, -l1 * t.c1 * v1 * v1 - l2 * t.c12 * w * w};
   }
 
   // elbow-up solution (q2 > 0); false when out of reach
@@ -486,10 +493,11 @@ void ArmWorld::Impl::apply_control() {
   // joint reference by closed-form IK; the wrist keeps the hand level
   double q1 = 0.0, q2 = 0.0;
   VRL_CHECK(arm.ik(x, p.hand_height_m, q1, q2));
-  const Planar::Jac j = arm.jac(q1, q2);
+  const Planar::Trig t = Planar::trig(q1, q2);
+  const Planar::Jac j = arm.jac(t);
   const double ff = p.servo.feedforward_gain;
   const auto v = solve(j, ff * xd, 0.0);
-  const auto h = arm.jdot_qdot(q1, q2, v[0], v[1]);
+  const auto h = arm.jdot_qdot(t, v[0], v[1]);
   const auto a = solve(j, ff * xdd - h[0], -h[1]);
   const double q_ref[3] = {q1, q2, -(q1 + q2)};
   const double v_ref[3] = {v[0], v[1], -(v[0] + v[1])};
