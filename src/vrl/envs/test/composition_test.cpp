@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vrl/envs/arm_envs.h"
+#include "vrl/test_util/forwarding_arm.h"
 
 namespace vrl::envs {
 namespace {
@@ -20,30 +21,22 @@ using ::testing::HasSubstr;
 // A lab's arm class: it implements robot::Arm by forwarding every call to the MuJoCo stand-in it
 // is given, counts the set points and checks that none arrives while the arm is not active. With a
 // soft limit it refuses a set point beyond it, as a lab's drive would, and faults the arm.
-class LabArm final : public robot::Arm {
+class LabArm final : public test_util::ForwardingArm {
  public:
-  explicit LabArm(robot::SimArm& inner) : inner_(inner) {}
-  void configure() override { inner_.configure(); }
-  void activate(double home_x_m) override { inner_.activate(home_x_m); }
-  void deactivate() override { inner_.deactivate(); }
-  void estop(std::string_view reason) override { inner_.estop(reason); }
-  core::Lifecycle state() const override { return inner_.state(); }
-  std::string_view error() const override { return inner_.error(); }
+  explicit LabArm(robot::SimArm& inner) : ForwardingArm(inner), sim_(inner) {}
   void command(const robot::SetPoint& sp) override {
     ++commands;
-    if (inner_.state() != core::Lifecycle::kActive) ++commands_while_not_active;
-    if (std::abs(sp.target.x_m) > soft_limit_m)
-      return inner_.fault("set point beyond the lab's soft limit");
-    inner_.command(sp);
+    if (state() != core::Lifecycle::kActive) ++commands_while_not_active;
+    if (std::abs(sp.target.x_m) > soft_limit_m) return sim_.fault("set point beyond the lab's soft limit");
+    ForwardingArm::command(sp);
   }
-  robot::HandMeasurement measure() const override { return inner_.measure(); }
 
   int commands = 0;
   int commands_while_not_active = 0;
   double soft_limit_m = INFINITY;
 
  private:
-  robot::SimArm& inner_;
+  robot::SimArm& sim_;
 };
 
 struct Recorder final : ControlObserver {

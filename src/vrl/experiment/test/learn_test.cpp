@@ -15,6 +15,7 @@
 #include "vrl/envs/arm_envs.h"
 #include "vrl/learning/model_file.h"
 #include "vrl/test_util/files.h"
+#include "vrl/test_util/forwarding_arm.h"
 #include "crash_at.h"
 
 namespace vrl::experiment {
@@ -114,23 +115,6 @@ TEST(Learn, ArmEnvironmentsAreDeterministicToo) {
   }
 }
 
-// A lab's own arm class, here one that forwards to the stand-in: docs/hardware.md section 3.
-class ForwardingArm final : public robot::Arm {
- public:
-  explicit ForwardingArm(robot::Arm& inner) : inner_(inner) {}
-  void configure() override { inner_.configure(); }
-  void activate(double home_x_m) override { inner_.activate(home_x_m); }
-  void deactivate() override { inner_.deactivate(); }
-  void estop(std::string_view reason) override { inner_.estop(reason); }
-  core::Lifecycle state() const override { return inner_.state(); }
-  std::string_view error() const override { return inner_.error(); }
-  void command(const robot::SetPoint& sp) override { inner_.command(sp); }
-  robot::HandMeasurement measure() const override { return inner_.measure(); }
-
- private:
-  robot::Arm& inner_;
-};
-
 // the example of docs/hardware.md section 3: one's own arm through the composition and
 // run_learning writes the run make_env's environment writes
 TEST(Learn, OwnArmThroughTheCompositionWritesTheEmbeddedRun) {
@@ -138,7 +122,7 @@ TEST(Learn, OwnArmThroughTheCompositionWritesTheEmbeddedRun) {
   Config c = small(8);
   c.run.env = EnvKind::kVirtual;
   envs::VirtualStandIns sim(c.task, c.timing, c.hardware);
-  ForwardingArm arm(sim.arm);
+  test_util::ForwardingArm arm(sim.arm);  // a lab's own arm class, here forwarding to the stand-in
   envs::VirtualComposition env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed), arm,
                                sim.device, sim.plant);
   RunOptions o;
