@@ -81,19 +81,34 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
   seq_ = 0;
   fault_.clear();
   begin(theta0, rng);
+  if (const auto why = sensor_fault(); !why.empty()) {
+    throw core::InputError(std::string(name()) + " environment: the sensor did not start: " + why);
+  }
   // the sensors run on the held pose before release, so the first estimate is valid
   const double dt = timing_.control_dt_s;
   const double h = timing_.physics_dt_s;
-  run_warmup(hw_.warmup_s, dt, [&](std::int64_t, double t0, double t1) {
+  const bool held = run_warmup(hw_.warmup_s, dt, [&](std::int64_t index, double t0, double t1) {
+    plant_.begin_period(index, t0, t1, true);
+    if (arm_.state() != core::Lifecycle::kActive) return false;
     for (int k = 1; k <= physics_per_control_; ++k) {
       plant_.physics_step(t0 + k * h, true, sensor_rng_);
       deliver(t0 + k * h);
     }
+    if (!sensor_fault().empty()) return false;
     double x_meas = 0.0;
     obs_valid_ = measure(t1, obs_, x_meas);
     return true;
   });
   t_s_ = 0.0;
+  if (!held) {
+    obs_valid_ = false;
+    if (arm_.state() != core::Lifecycle::kActive) {
+      throw core::InputError(std::string(name()) + " environment: the arm faulted during the warm-up: " +
+                             std::string(arm_.error()));
+    }
+    throw core::InputError(std::string(name()) + " environment: the sensor faulted during the warm-up: " +
+                           sensor_fault());
+  }
   if (!obs_valid_) {
     throw core::InputError(std::string(name()) + " environment: no valid measurement after the " +
                            std::to_string(hw_.warmup_s) +
@@ -121,12 +136,20 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
       fault_ = "arm: " + std::string(arm_.error());
       return out;
     }
+    plant_.begin_period(static_cast<std::int64_t>(seq_), t_s_, t_s_ + dt, false);
     for (int k = 0; k < physics_per_control_; ++k) {
       plant_.physics_step(t_s_ + (k + 1) * h, false, sensor_rng_);
       deliver(t_s_ + (k + 1) * h);
     }
     plan_.advance(dt);
     t_s_ += dt;
+    // a faulted sensor ends the decision at once, naming itself: no set point follows from an
+    // estimate that outlives its data
+    if (auto why = sensor_fault(); !why.empty()) {
+      fault_ = std::move(why);
+      obs_valid_ = false;
+      return out;
+    }
     double x_meas = 0.0;
     obs_valid_ = measure(t_s_, obs_, x_meas);
     return PeriodResult{true, obs_valid_, obs_, t_s_, target.x_m, x_meas};
@@ -192,6 +215,15 @@ bool VirtualComposition::measure(double t_s, Observation& obs, double& x_measure
   return space_.measure(t_s, input_.latest(t_s), obs, x_measured_m);
 }
 
+namespace {
+std::string fault_of(std::string_view what, core::Lifecycle state, std::string_view error) {
+  if (state != core::Lifecycle::kError && state != core::Lifecycle::kEstopped) return {};
+  return std::string(what) + ": " + std::string(error);
+}
+}  // namespace
+
+std::string VirtualComposition::sensor_fault() const { return fault_of("device", input_.state(), input_.error()); }
+
 RealComposition::RealComposition(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                                  std::uint64_t run_seed, robot::Arm& arm, devices::MotionTracker& tracker,
                                  Plant& plant)
@@ -211,6 +243,8 @@ void RealComposition::deliver(double t_s) {
 bool RealComposition::measure(double t_s, Observation& obs, double& x_measured_m) {
   return space_.measure(t_s, obs, x_measured_m);
 }
+
+std::string RealComposition::sensor_fault() const { return fault_of("tracker", input_.state(), input_.error()); }
 
 VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                        std::uint64_t run_seed)

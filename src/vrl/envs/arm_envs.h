@@ -63,6 +63,11 @@ class Plant {
   virtual ~Plant() = default;
   /// A trial starts with the pole (if any) at `theta0_rad`; called before the arm is activated.
   virtual void begin_trial(double theta0_rad) = 0;
+  /// A control period from trial time `t_start_s` to `t_end_s` is about to run its physics steps
+  /// (`index`: warm-up periods <= 0, then 1, 2, ...): after its set point went to the arm, or in
+  /// the warm-up (`hold`) with none sent. A plant whose world lives elsewhere moves it here
+  /// (net::NodePlant); the default does nothing.
+  virtual void begin_period(std::int64_t /*index*/, double /*t_start_s*/, double /*t_end_s*/, bool /*hold*/) {}
   /// One physics step ending at trial time `t_s`: the physics advances unless `hold` (the
   /// warm-up holds the world still), then the simulated sensors sample their truth at `t_s`,
   /// with noise from `rng`.
@@ -89,6 +94,9 @@ class ArmEnvBase : public Env {
   virtual void deliver(double t_s) = 0;
   /// The state at the end of a control period, or false if the measurement is not usable.
   virtual bool measure(double t_s, Observation& obs, double& x_measured_m) = 0;
+  /// Why the sensor cannot measure ("device: ..." when it is in kError or kEstopped), or "" (the
+  /// default, for a composition without a sensor of its own).
+  virtual std::string sensor_fault() const { return {}; }
 
   TaskParams task_;
   TimingParams timing_;
@@ -123,6 +131,7 @@ class VirtualComposition : public ArmEnvBase {
   void begin(double theta0_rad, core::Rng& rng) final;
   void deliver(double t_s) final;
   bool measure(double t_s, Observation& obs, double& x_measured_m) final;
+  std::string sensor_fault() const final;
 
   devices::InputDevice& input_;
   VirtualSpace space_;
@@ -143,6 +152,7 @@ class RealComposition : public ArmEnvBase {
   void begin(double theta0_rad, core::Rng& rng) final;
   void deliver(double t_s) final;
   bool measure(double t_s, Observation& obs, double& x_measured_m) final;
+  std::string sensor_fault() const final;
 
   devices::MotionTracker& input_;
   RealSpace space_;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "vrl/core/check.h"
 #include "vrl/core/units.h"
@@ -38,7 +40,12 @@ TEST(ControlLoop, PerPeriodRules) {
 struct CountingPlant final : Plant {
   int holds = 0, steps = 0;
   double theta0 = 1.0;
+  std::vector<std::pair<std::int64_t, bool>> periods;  // each begin_period's index and hold
   void begin_trial(double theta0_rad) override { theta0 = theta0_rad; }
+  void begin_period(std::int64_t index, double t0, double t1, bool hold) override {
+    EXPECT_NEAR(t1 - t0, 0.02, 1e-12);
+    periods.emplace_back(index, hold);
+  }
   void physics_step(double, bool hold, core::Rng&) override { ++(hold ? holds : steps); }
 };
 
@@ -74,6 +81,11 @@ TEST(ArmEnvBase, RunsAnyArmAndPlantThroughTheInterfaces) {
   EXPECT_EQ(r.control_steps, 5);
   EXPECT_EQ(plant.steps, 5 * 20);
   EXPECT_EQ(env.delivered, 10 * 20);
+  // every period is announced before its physics: the warm-up's held ones at -4 ... 0, then 1 ... 5
+  const std::vector<std::pair<std::int64_t, bool>> announced = {{-4, true}, {-3, true}, {-2, true}, {-1, true},
+                                                                {0, true},  {1, false}, {2, false}, {3, false},
+                                                                {4, false}, {5, false}};
+  EXPECT_EQ(plant.periods, announced);
   EXPECT_GT(r.obs.x_m, 0.0);
   // an arm that stops voids the trial with its reason, and nothing more is stepped
   arm.estop("the operator's button");

@@ -138,6 +138,41 @@ TEST(VirtualComposition, ArmThatRefusesASetPointVoidsTheTrialWithItsReason) {
   EXPECT_EQ(arm.commands_while_not_active, 0);
 }
 
+TEST(VirtualComposition, ADeviceThatFaultsEndsTheDecisionAtOnceNamingItself) {
+  TaskParams task;
+  task.theta0_std_deg = 0.0;
+  const TimingParams timing;
+  const HardwareParams hw;
+  VirtualStandIns sim(task, timing, hw);
+  LabArm arm(sim.arm);
+  VirtualComposition env(task, timing, hw, 1, arm, sim.device, sim.plant);
+  core::Rng rng(1);
+  env.reset(rng);
+  ASSERT_EQ(env.step(0.0, rng).status, StepStatus::kRunning);
+  const int before = arm.commands;
+  // the hand estimate would outlive the lost readings for a while: the fault, not the estimate, decides
+  sim.device.inject_fault("the cable came out");
+  const StepResult r = env.step(0.0, rng);
+  EXPECT_EQ(r.status, StepStatus::kFault);
+  EXPECT_EQ(r.control_steps, 0);
+  EXPECT_EQ(arm.commands, before + 1);  // the period under way, and none after it
+  EXPECT_EQ(env.fault(), "device: the cable came out");
+  // a device stopped during the warm-up is a clear error, not a stale measurement
+  try {
+    struct Estopping final : Plant {
+      devices::SimHapticDevice& d;
+      explicit Estopping(devices::SimHapticDevice& dev) : d(dev) {}
+      void begin_trial(double) override {}
+      void physics_step(double, bool, core::Rng&) override { d.estop("the operator's button"); }
+    } plant(sim.device);
+    VirtualComposition env2(task, timing, hw, 1, arm, sim.device, plant);
+    env2.reset(rng);
+    ADD_FAILURE() << "a warm-up on an e-stopped device";
+  } catch (const core::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("the sensor faulted during the warm-up: device: the operator's button"));
+  }
+}
+
 TEST(VirtualComposition, BadTimingIsAClearError) {
   const TaskParams task;
   TimingParams timing;
