@@ -13,12 +13,12 @@ target_compile_options(vrl_net_proto PRIVATE -w)
 set_target_properties(vrl_net_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(vrl_net protocol.cpp transport.cpp event_log.cpp node.cpp replies.cpp setpoint_guard.cpp robot_node.cpp
-  sensor_node.cpp device_node.cpp tracker_node.cpp virtual_node.cpp remote_env.cpp realtime.cpp node_thread.cpp)
+  sensor_node.cpp device_node.cpp tracker_node.cpp virtual_node.cpp session.cpp remote_hardware.cpp remote_env.cpp realtime.cpp node_thread.cpp)
 add_library(vrl::net ALIAS vrl_net)
 target_link_libraries(vrl_net PUBLIC vrl::experiment vrl_net_proto cppzmq Threads::Threads PRIVATE fmt::fmt)
 
 vrl_test(net_test UNITY test/protocol_test.cpp test/guard_test.cpp test/nodes_test.cpp test/transport_test.cpp
-         test/tracker_test.cpp test/trust_test.cpp
+         test/tracker_test.cpp test/trust_test.cpp test/remote_hardware_test.cpp
          LIBS vrl::net)
 
 # libFuzzer target on message decoding (clang only): cmake -DVRL_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++

@@ -14,49 +14,15 @@
 
 namespace vrl::net {
 
-// one node's link: a client, its session, and one request envelope per message type (so a
-// message's storage is reused from period to period)
-struct RemoteEnv::Link {
-  pb::Role role;
-  std::unique_ptr<Client> client;
-  std::uint64_t session = 0;
-  bool up = false;
-  // the node's monotonic clock minus ours, from the exchange of the session with the shortest
-  // round trip so far (a reply held up by a stall says little about the offset: its error is up
-  // to half the round trip). The kept exchange's error grows as the two clocks drift apart, so
-  // its round trip is aged by twice kDriftBound per second: a later, slightly slower exchange
-  // then replaces it.
-  static constexpr double kDriftBound = 1e-4;  // 100 ppm, well above quartz clocks' drift
-  double offset_s = 0.0;
-  double best_rtt_s = 1e300;
-  double best_at_s = 0.0;
-  pb::Envelope hello, trial, work, heartbeat, stop;
-  LinkStats stats;
-  double aged_rtt_s(double now_s) const { return best_rtt_s + 2.0 * kDriftBound * (now_s - best_at_s); }
-  void sample_offset(double t0, double t1, double server_s) {
-    if (t1 - t0 < aged_rtt_s(t1)) {
-      best_rtt_s = t1 - t0;
-      best_at_s = t1;
-      offset_s = server_s - 0.5 * (t0 + t1);
-    }
-  }
-  // the node's monotonic stamp on our clock; how far it may lie ahead of ours, given the offset's
-  // error, before it is a stamp from the future
-  double local(double stamp_s) const { return stamp_s - offset_s; }
-  double slack_s(double now_s, double extra_s) const { return 0.5 * aged_rtt_s(now_s) + extra_s; }
-};
-
 RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
     : c_(c),
       options_(options),
-      config_toml_(experiment::to_toml(c)),
       steps_per_decision_(core::steps_per(c.timing.control_dt_s, c.timing.decision_dt_s)),
       plan_(c.task.planner.move_duration_s) {
   experiment::validate(c_);
   validate(c_.net);
   realtime_ = c_.net.clock == experiment::Clock::kRealtime;
   ctx_ = std::make_unique<zmq::context_t>(1);
-  const auto max_bytes = static_cast<std::size_t>(c_.net.max_message_bytes);
   std::vector<std::pair<pb::Role, const std::string*>> nodes;
   if (c_.run.env == experiment::EnvKind::kVirtual) {
     nodes = {{pb::ROBOT, &options_.endpoints.robot}, {pb::DEVICE, &options_.endpoints.device},
@@ -68,26 +34,16 @@ RemoteEnv::RemoteEnv(const experiment::Config& c, const RemoteOptions& options)
     throw core::InputError(fmt::format("the {} environment does not run across processes (virtual or real do)",
                                        experiment::to_string(c_.run.env)));
   }
+  const SessionSettings settings = session_settings(c_, options_.name);
+  const ClientOptions client = client_options(c_, options_.log, options_.stop);
   for (const auto& [role, ep] : nodes) {
     if (ep->empty()) throw core::InputError(fmt::format("no endpoint given for the {} node", role_name(role)));
-    auto l = std::make_unique<Link>();
-    l->role = role;
-    l->client = std::make_unique<Client>(*ctx_, *ep, options_.security, max_bytes);
-    l->stats.role = std::string(role_name(role));
-    auto* h = l->hello.mutable_hello();
-    h->set_protocol_min(kProtocolMinVersion);
-    h->set_protocol_max(kProtocolVersion);
-    h->set_role(pb::LEARNER);
-    h->set_expect(role);
-    h->set_name(options_.name);
-    h->set_clock(realtime_ ? pb::REALTIME : pb::LOCKSTEP);
-    h->set_run_seed(static_cast<std::uint64_t>(c_.run.seed));
-    h->set_config_toml(config_toml_);
-    l->heartbeat.mutable_heartbeat();
-    l->stop.mutable_stop()->set_from(pb::LEARNER);
-    Link*& slot = role == pb::ROBOT ? robot_ : role == pb::DEVICE ? device_ : role == pb::VIRTUAL ? virt_ : tracker_;
-    slot = l.get();
-    links_.push_back(std::move(l));
+    links_.push_back(std::make_unique<NodeSession>(*ctx_, role, *ep, options_.security, settings));
+    NodeSession& l = *links_.back();
+    if (role == pb::ROBOT) robot_ = std::make_unique<RemoteArm>(l, client);
+    if (role == pb::DEVICE) device_ = std::make_unique<RemoteDevice>(l, client);
+    if (role == pb::VIRTUAL) virt_ = &l;
+    if (role == pb::TRACKER) tracker_ = std::make_unique<RemoteTracker>(l, client);
   }
   if (realtime_) timing_.reserve(static_cast<std::size_t>(3600.0 / c_.timing.control_dt_s));
 }
@@ -98,70 +54,23 @@ RemoteEnv::~RemoteEnv() {
 
 std::vector<LinkStats> RemoteEnv::link_stats() const {
   std::vector<LinkStats> out;
-  for (const auto& l : links_) {
-    auto s = l->stats;
-    s.rejected_replies = l->client->rejects().total() + l->client->replayed_replies();
-    out.push_back(s);
-  }
+  for (const auto& l : links_) out.push_back(l->stats());
   return out;
 }
 
 void RemoteEnv::stop_all(const std::string& reason) {
   // from the control thread itself (overruns), the loop stays; from outside it ends first
   if (loop_.joinable() && std::this_thread::get_id() != loop_.get_id()) stop_loop();
-  for (auto& l : links_) {
-    if (!l->up) continue;
-    l->stop.mutable_stop()->set_reason(reason);
-    l->stop.set_session(l->session);
-    l->client->request(l->stop, std::min(0.2, c_.net.reply_timeout_s));
-    l->up = false;
-  }
-}
-
-bool RemoteEnv::open(Link& l, double deadline_s) {
-  for (;;) {
-    const double t0 = monotonic_s();
-    const pb::Envelope* r = l.client->request(l.hello, c_.net.reply_timeout_s);
-    const double t1 = monotonic_s();
-    if (r != nullptr && r->has_refused()) {
-      // a refusal is an answer: the node is there but will not take this run
-      throw core::InputError(fmt::format("the {} node at {} refused the session: {}", role_name(l.role),
-                                         l.client->endpoint(), r->refused().reason()));
-    }
-    if (r != nullptr && r->has_welcome()) {
-      const auto& w = r->welcome();
-      if (negotiate(w.protocol(), w.protocol()) == 0) {
-        throw core::InputError(fmt::format("the {} node at {}: {}", role_name(l.role), l.client->endpoint(),
-                                           version_mismatch(w.protocol(), w.protocol())));
-      }
-      if (l.role == pb::TRACKER && w.protocol() < kTrackerProtocolVersion) {
-        throw core::InputError(fmt::format("the tracker node at {} agreed protocol version {}; the tracker's messages "
-                                           "need version {}",
-                                           l.client->endpoint(), w.protocol(), kTrackerProtocolVersion));
-      }
-      // every later message of the session speaks the version agreed
-      l.client->set_protocol(w.protocol());
-      l.session = w.session();
-      l.best_rtt_s = 1e300;
-      l.sample_offset(t0, t1, w.server_time_s());
-      l.up = true;
-      ++l.stats.sessions;
-      return true;
-    }
-    ++l.stats.timeouts;
-    // drop whatever is queued for a dead peer and try again until the deadline
-    l.client->reconnect();
-    if (monotonic_s() >= deadline_s || stop_requested()) return false;
-  }
+  for (auto& l : links_) l->stop(reason, std::min(0.2, c_.net.reply_timeout_s));
 }
 
 bool RemoteEnv::open_all(double wait_s) {
   const double deadline = monotonic_s() + wait_s;
   for (auto& l : links_) {
-    if (l->up) continue;
+    if (l->up()) continue;
     // the others were told to stop when this one was lost: every session is reopened
-    if (!open(*l, deadline)) {
-      fault_ = fmt::format("the {} node at {} did not answer within {} s", role_name(l->role), l->client->endpoint(),
+    if (!l->open(deadline, options_.stop)) {
+      fault_ = fmt::format("the {} node at {} did not answer within {} s", role_name(l->role()), l->endpoint(),
                            wait_s);
       if (options_.log) options_.log->log(fault_);
       return false;
@@ -170,159 +79,75 @@ bool RemoteEnv::open_all(double wait_s) {
   return true;
 }
 
-void RemoteEnv::lose(Link& l, const std::string& why) {
+void RemoteEnv::lose(NodeSession& l, const std::string& why) {
   fault_ = why;
   if (options_.log) options_.log->log("link: " + why + "; stopping every node");
-  l.up = false;
+  l.mark_down();
   // the others go to their safe state; all sessions are reopened at the next trial
   stop_all(why);
-  for (auto& other : links_) other->up = false;
+  for (auto& other : links_) other->mark_down();
   pending_fault_ = true;
 }
 
-const pb::Envelope* RemoteEnv::exchange(Link& l, pb::Envelope& req) {
-  req.set_session(l.session);
-  ++l.stats.requests;
-  const auto before = l.client->rejects();
-  const double t0 = monotonic_s();
-  const pb::Envelope* r = l.client->request(req, c_.net.reply_timeout_s);
-  const double t1 = monotonic_s();
-  if (r == nullptr) {
-    if (const auto n = l.client->oversized_request(); n > 0) {
-      lose(l, fmt::format("the request to the {} node at {} would take {} bytes, more than the frame limit of {} "
-                          "bytes (net.max_message_bytes)",
-                          role_name(l.role), l.client->endpoint(), n, c_.net.max_message_bytes));
-      return nullptr;
-    }
-    ++l.stats.timeouts;
-    if (const auto k = l.client->rejected_in_request(); k > 0) {
-      // it answered, but nothing it sent could be taken: say so, not that it was silent
-      const auto& now = l.client->rejects();
-      std::string causes;
-      const auto add = [&](std::uint64_t a, std::uint64_t b, const char* what) {
-        if (a > b) causes += fmt::format("{}{} {}", causes.empty() ? "" : ", ", a - b, what);
-      };
-      add(now.oversized, before.oversized, "oversized");
-      add(now.malformed, before.malformed, "malformed");
-      add(now.version, before.version, "of another version");
-      add(now.no_body, before.no_body, "without a body");
-      add(now.bad_value, before.bad_value, "with a bad value");
-      const auto decoded = now.total() - before.total();
-      if (k > decoded) causes += fmt::format("{}{} replayed (seq not larger than the last)", causes.empty() ? "" : ", ",
-                                             k - decoded);
-      lose(l, fmt::format("the {} node at {} sent no acceptable reply within {} s ({} rejected: {})",
-                          role_name(l.role), l.client->endpoint(), c_.net.reply_timeout_s, k, causes));
-      return nullptr;
-    }
-    lose(l, fmt::format("the {} node at {} went silent (no reply within {} s)", role_name(l.role),
-                        l.client->endpoint(), c_.net.reply_timeout_s));
-    return nullptr;
-  }
-  l.sample_offset(t0, t1, r->stamp_s());
-  if (r->has_refused()) {
-    fault_ = fmt::format("the {} node refused a request: {}", role_name(l.role), r->refused().reason());
-    if (options_.log) options_.log->log(fault_);
+const pb::Envelope* RemoteEnv::exchange(NodeSession& l, pb::Envelope& req) {
+  NodeSession::Outcome outcome;
+  std::string why;
+  const pb::Envelope* r = l.exchange(req, outcome, why);
+  if (r != nullptr) return r;
+  if (outcome == NodeSession::Outcome::kLost) {
+    lose(l, why);
+  } else {
     // a refusal means the node left its session (stopped, or replaced): open it again next trial
-    l.up = false;
+    fault_ = why;
+    if (options_.log) options_.log->log(fault_);
     pending_fault_ = true;
-    return nullptr;
   }
-  return r;
+  return nullptr;
+}
+
+bool RemoteEnv::accept(LinkStatus s, RemoteClient& c) {
+  switch (s) {
+    case LinkStatus::kOk:
+      return true;
+    case LinkStatus::kLost:
+      lose(c.session(), c.why());
+      return false;
+    case LinkStatus::kRefused:
+      fault_ = c.why();
+      if (options_.log) options_.log->log(fault_);
+      pending_fault_ = true;
+      return false;
+    case LinkStatus::kFault:
+      fault_ = c.why();
+      if (options_.log && !c.event().empty()) options_.log->log(c.event());
+      pending_fault_ = true;
+      return false;
+  }
+  return false;
 }
 
 bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
                        double& x_measured_m) {
-  Link& robot = *robot_;
   // robot: one set point, the hand after the period (and its truth, in simulation)
-  auto* sp = robot.work.mutable_set_point();
-  sp->set_period(index);
-  sp->set_t_s(t_start_s);
-  sp->set_x_m(x_m);
-  sp->set_xdot_m_s(xdot_m_s);
-  sp->set_hold(hold);
-  sp->set_data_age_s(realtime_ && !hold ? std::max(0.0, monotonic_s() - obs_stamp_s_) : 0.0);
-  const pb::Envelope* r = exchange(robot, robot.work);
-  if (r == nullptr) return false;
-  if (!r->has_robot_state()) {
-    lose(robot, "the robot node answered a set point with the wrong message");
-    return false;
-  }
-  const auto& rs = r->robot_state();
-  if (!rs.event().empty() || rs.state() != pb::ARM_ACTIVE) {
-    fault_ = "robot: " + (rs.event().empty() ? std::string("the arm is not active") : rs.event());
-    if (options_.log) options_.log->log("safety: " + fault_);
-    pending_fault_ = true;
-    return false;
-  }
+  const double age = realtime_ && !hold ? std::max(0.0, monotonic_s() - obs_stamp_s_) : 0.0;
+  if (!accept(robot_->set_point(index, t_start_s, x_m, xdot_m_s, hold, age), *robot_)) return false;
   // the robot's reply stays valid through the other links' exchanges (each client decodes its own)
+  const auto& rs = robot_->reply();
   x_measured_m = 0.0;
   return tracker_ != nullptr ? measure_real(index, t_end_s, rs, x_measured_m)
                              : measure_virtual(index, t_end_s, rs, x_measured_m);
 }
 
 bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m) {
-  Link& device = *device_;
-  Link& virt = *virt_;
-  // device: the hand truth of the period, and its newest reading at the period's end
-  auto* di = device.work.mutable_device_input();
-  di->set_period(index);
-  di->set_t_s(t_end_s);
-  *di->mutable_truth_t_s() = rs.truth_t_s();
-  *di->mutable_truth_x_m() = rs.truth_x_m();
-  *di->mutable_truth_z_m() = rs.truth_z_m();
-  const pb::Envelope* r = exchange(device, device.work);
-  if (r == nullptr) return false;
-  if (!r->has_device_reading()) {
-    lose(device, "the device node answered with the wrong message");
-    return false;
-  }
-  const auto& dr = r->device_reading();
-  if (!dr.error().empty()) {
-    fault_ = "device: " + dr.error();
-    if (options_.log) options_.log->log("fault: the device reports an error: " + dr.error());
-    pending_fault_ = true;
-    return false;
-  }
-  // virtual space: the reading in, the state the learner sees out; a reading that fails its
-  // checks is forwarded as no reading (as a dropout), counted and logged
+  // device: the hand truth of the period, and its newest reading at the period's end, checked
+  if (!accept(device_->exchange(index, t_end_s, &rs), *device_)) return false;
+  // virtual space: the checked reading in, the state the learner sees out
+  NodeSession& virt = *virt_;
   auto* vi = virt.work.mutable_virtual_input();
   vi->set_period(index);
   vi->set_t_s(t_end_s);
-  *vi->mutable_reading() = dr;
-  auto* fwd = vi->mutable_reading();
-  const double reading_stamp = device.local(dr.source_stamp_s());
-  const double now = monotonic_s();
-  const bool stamp_ok = reading_stamp <= now + device.slack_s(now, c_.net.max_data_age_s);
-  if (!stamp_ok) {
-    reject(device, device.stats.rejected_readings, "device reading",
-           fmt::format("the device's reading of period {} is stamped {:.3f} s in the future (source_stamp_s)", index,
-                       reading_stamp - now));
-    fwd->set_valid(false);
-    for (int i = 0; i < fwd->stream_valid_size(); ++i) fwd->set_stream_valid(i, false);
-  } else {
-    stream_entries_ += static_cast<std::uint64_t>(dr.stream_t_capture_s_size());
-    for (int i = 0; i < dr.stream_t_capture_s_size(); ++i) {
-      const auto why = check_reading(dr.stream_valid(i), dr.stream_seq(i), dr.stream_t_capture_s(i),
-                                     last_stream_seq_, last_stream_t_s_, t_end_s);
-      if (!why.empty()) {
-        reject(device, device.stats.rejected_readings, "device reading", "stream_*: " + why);
-        fwd->set_stream_valid(i, false);
-      } else if (dr.stream_valid(i)) {
-        last_stream_seq_ = dr.stream_seq(i);
-        last_stream_t_s_ = dr.stream_t_capture_s(i);
-      }
-    }
-    const auto why = check_reading(dr.valid(), dr.reading_seq(), dr.t_capture_s(), last_reading_seq_,
-                                   last_reading_t_s_, t_end_s);
-    if (!why.empty()) {
-      reject(device, device.stats.rejected_readings, "device reading", why);
-      fwd->set_valid(false);
-    } else if (dr.valid()) {
-      last_reading_seq_ = dr.reading_seq();
-      last_reading_t_s_ = dr.t_capture_s();
-    }
-  }
-  r = exchange(virt, virt.work);
+  *vi->mutable_reading() = device_->reading();
+  const pb::Envelope* r = exchange(virt, virt.work);
   if (r == nullptr) return false;
   if (!r->has_virtual_state()) {
     lose(virt, "the virtual node answered with the wrong message");
@@ -334,81 +159,18 @@ bool RemoteEnv::measure_virtual(std::int64_t index, double t_end_s, const pb::Ro
     obs_ = {vs.theta_rad(), vs.theta_dot_rad_s(), vs.x_m(), vs.x_dot_m_s()};
     x_measured_m = vs.x_m();
     // the state's age is that of the newest reading behind it: a refused one is not
-    if (stamp_ok) obs_stamp_s_ = reading_stamp;
+    if (device_->stamp_ok()) obs_stamp_s_ = device_->stamp_local_s();
   }
   return true;
 }
 
-void RemoteEnv::reject(Link& /*l*/, std::uint64_t& counter, std::string_view what, const std::string& why) {
-  const auto k = ++counter;
-  if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
-    options_.log->log(fmt::format("rejected a {} ({} so far): {}", what, k, why));
-  }
-}
-
 bool RemoteEnv::measure_real(std::int64_t index, double t_end_s, const pb::RobotState& rs, double& x_measured_m) {
-  Link& tracker = *tracker_;
-  // tracker: the marker truth of the period (simulation), the frames delivered by its end
-  auto* ti = tracker.work.mutable_tracker_input();
-  ti->set_period(index);
-  ti->set_t_s(t_end_s);
-  const int n = rs.truth_t_s_size();
-  if (rs.truth_hand_marker_m_size() == 3 * n && rs.truth_tip_marker_m_size() == 3 * n) {
-    *ti->mutable_truth_t_s() = rs.truth_t_s();
-    *ti->mutable_truth_hand_m() = rs.truth_hand_marker_m();
-    *ti->mutable_truth_tip_m() = rs.truth_tip_marker_m();
-  } else {
-    // a real robot sends no marker truth; a real tracker needs none
-    ti->clear_truth_t_s();
-    ti->clear_truth_hand_m();
-    ti->clear_truth_tip_m();
-  }
-  const pb::Envelope* r = exchange(tracker, tracker.work);
-  if (r == nullptr) return false;
-  if (!r->has_tracker_frames()) {
-    lose(tracker, "the tracker node answered with the wrong message");
-    return false;
-  }
-  const auto& tf = r->tracker_frames();
-  if (!tf.error().empty()) {
-    fault_ = "tracker: " + tf.error();
-    if (options_.log) options_.log->log("fault: the tracker reports an error: " + tf.error());
-    pending_fault_ = true;
-    return false;
-  }
-  const double frames_stamp = tracker.local(tf.source_stamp_s());
-  const double now = monotonic_s();
-  const bool stamp_ok = frames_stamp <= now + tracker.slack_s(now, c_.net.max_data_age_s);
-  if (!stamp_ok) {
-    // a message from the future: none of its frames is believed
-    reject(tracker, tracker.stats.rejected_frames, "tracker frame",
-           fmt::format("the tracker's frames of period {} are stamped {:.3f} s in the future (source_stamp_s); "
-                       "{} dropped",
-                       index, frames_stamp - now, tf.frames_size()));
-  }
-  for (const auto& f : tf.frames()) {
-    if (!stamp_ok) break;
-    // a frame the estimator cannot take (out of order, from the future, NaN while visible) is
-    // dropped and counted; the estimator then sees a missing frame, as on a dropout
-    const std::string why = check_frame(f, last_frame_seq_, last_frame_t_s_, t_end_s);
-    if (!why.empty()) {
-      reject(tracker, tracker.stats.rejected_frames, "tracker frame", why);
-      continue;
-    }
-    last_frame_seq_ = f.frame_seq();
-    last_frame_t_s_ = f.t_capture_s();
-    frame_.t_s = f.t_capture_s();
-    frame_.seq = f.frame_seq();
-    const auto get = [](const pb::Marker& m, devices::Marker& d) {
-      d = {m.x_m(), m.y_m(), m.z_m(), m.visible()};
-    };
-    get(f.hand(), frame_.markers[devices::kHandMarker]);
-    get(f.tip(), frame_.markers[devices::kTipMarker]);
-    real_->on_frame(frame_);
-  }
+  // tracker: the marker truth of the period (simulation), the frames delivered by its end, checked
+  if (!accept(tracker_->exchange(index, t_end_s, &rs), *tracker_)) return false;
+  for (const auto& f : tracker_->frames()) real_->on_frame(f);
   // the estimator runs here, as in envs::RealEnv, so the numbers are the embedded run's
   obs_valid_ = real_->measure(t_end_s, obs_, x_measured_m);
-  if (obs_valid_ && stamp_ok) obs_stamp_s_ = frames_stamp;
+  if (obs_valid_ && tracker_->stamp_ok()) obs_stamp_s_ = tracker_->stamp_local_s();
   return true;
 }
 
@@ -424,7 +186,7 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
   }
   pending_fault_ = false;
   fault_.clear();
-  const bool all_up = std::all_of(links_.begin(), links_.end(), [](const auto& l) { return l->up; });
+  const bool all_up = std::all_of(links_.begin(), links_.end(), [](const auto& l) { return l->up(); });
   if (!all_up && !open_all(c_.net.resume_timeout_s)) {
     // a lost node that does not return ends the run: every later trial is void at once
     if (ever_open_ || !stop_requested()) gave_up_ = true;
@@ -440,15 +202,10 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
     ts->set_home_x_m(0.0);
     if (exchange(*l, l->trial) == nullptr) return obs_;
   }
-  if (real_) {
-    real_->begin();
-    last_frame_seq_ = 0;
-    last_frame_t_s_ = 0.0;
-  }
-  // the device restarts its counter at every TrialStart
-  last_stream_seq_ = last_reading_seq_ = 0;
-  last_stream_t_s_ = last_reading_t_s_ = 0.0;
-  stream_entries_ = 0;
+  if (real_) real_->begin();
+  // the sensors restart their counters at every TrialStart
+  if (tracker_) tracker_->begin_trial();
+  if (device_) device_->begin_trial();
   plan_.reset();
   period_ = 0;
   // the sensors run on the held pose before release, so the first estimate is valid
@@ -461,12 +218,13 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
   });
   if (!warmed) return obs_;
   t_s_ = 0.0;
-  if (!obs_valid_ && device_ != nullptr && c_.hardware.hand_accel == envs::HandAccel::kFit && stream_entries_ == 0) {
+  if (!obs_valid_ && device_ != nullptr && c_.hardware.hand_accel == envs::HandAccel::kFit &&
+      device_->stream_entries() == 0) {
     throw core::InputError(fmt::format(
         "virtual environment: the device at {} sent no readings in DeviceReading.stream_* during the {} s "
         "warm-up; hardware.hand_accel = \"fit\" needs them (the device's readings of each period, "
         "docs/protocol.md section 5), or set hardware.hand_accel = \"difference\"",
-        device_->client->endpoint(), c_.hardware.warmup_s));
+        device_->session().endpoint(), c_.hardware.warmup_s));
   }
   if (!obs_valid_) {
     throw core::InputError(fmt::format("{} environment: no valid measurement after the {} s warm-up; raise "

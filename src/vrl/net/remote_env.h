@@ -27,12 +27,13 @@
 #include "vrl/experiment/config.h"
 #include "vrl/net/nodes.h"
 #include "vrl/net/realtime.h"
+#include "vrl/net/remote_hardware.h"
+#include "vrl/net/session.h"
 #include "vrl/net/transport.h"
 #include "vrl/robot/min_jerk.h"
 
 namespace vrl::net {
 
-/// Where the nodes listen.
 /// Where the nodes listen. Virtual uses robot, device and virt; real uses robot and tracker.
 struct Endpoints {
   std::string robot;
@@ -51,17 +52,6 @@ struct RemoteOptions {
   EventLog* log = nullptr;
   /// Name in Hello, for the nodes' logs.
   std::string name = "learner";
-};
-
-/// Per-link counters.
-struct LinkStats {
-  std::string role;
-  std::uint64_t requests = 0;
-  std::uint64_t timeouts = 0;
-  std::uint64_t rejected_replies = 0;  ///< replies that failed decoding
-  std::uint64_t sessions = 0;          ///< sessions opened (1 + reconnections)
-  std::uint64_t rejected_frames = 0;   ///< tracker: frames refused by check_frame, never estimated from
-  std::uint64_t rejected_readings = 0; ///< device: readings refused by check_reading or for their stamp
 };
 
 class RemoteEnv final : public envs::Env {
@@ -93,13 +83,13 @@ class RemoteEnv final : public envs::Env {
   std::uint64_t late_decisions() const { return late_decisions_; }
 
  private:
-  struct Link;
   bool open_all(double wait_s);
-  bool open(Link& l, double deadline_s);
-  const pb::Envelope* exchange(Link& l, pb::Envelope& req);
-  void lose(Link& l, const std::string& why);
-  // counts a refused reading or frame and logs it (the first ten, then every thousandth)
-  void reject(Link& l, std::uint64_t& counter, std::string_view what, const std::string& why);
+  // one exchange on a session: the reply, or null with the run's fault set
+  const pb::Envelope* exchange(NodeSession& l, pb::Envelope& req);
+  // what a client's exchange means for the run: true on kOk; otherwise the fault is set (and a
+  // lost link stops every node)
+  bool accept(LinkStatus s, RemoteClient& c);
+  void lose(NodeSession& l, const std::string& why);
   bool period(std::int64_t index, double t_start_s, double t_end_s, bool hold, double x_m, double xdot_m_s,
               double& x_measured_m);
   // the measuring half of a period, after the robot's state
@@ -114,23 +104,16 @@ class RemoteEnv final : public envs::Env {
 
   experiment::Config c_;
   RemoteOptions options_;
-  std::string config_toml_;
   bool realtime_ = false;
   std::unique_ptr<zmq::context_t> ctx_;
-  std::vector<std::unique_ptr<Link>> links_;
-  Link* robot_ = nullptr;
-  Link* device_ = nullptr;   // virtual
-  Link* virt_ = nullptr;     // virtual
-  Link* tracker_ = nullptr;  // real
-  // real: the estimator on the learner's side, and the newest frame it was given
+  std::vector<std::unique_ptr<NodeSession>> links_;
+  // the interface clients over the links, used through their period face
+  std::unique_ptr<RemoteArm> robot_;
+  std::unique_ptr<RemoteDevice> device_;    // virtual
+  NodeSession* virt_ = nullptr;             // virtual
+  std::unique_ptr<RemoteTracker> tracker_;  // real
+  // real: the estimator on the learner's side
   std::optional<envs::RealSpace> real_;
-  devices::TrackerFrame frame_;
-  std::uint64_t last_frame_seq_ = 0;
-  double last_frame_t_s_ = 0.0;
-  // virtual: the last device readings accepted (stream_* and the newest), for check_reading
-  std::uint64_t last_stream_seq_ = 0, last_reading_seq_ = 0;
-  double last_stream_t_s_ = 0.0, last_reading_t_s_ = 0.0;
-  std::uint64_t stream_entries_ = 0;  // stream_* entries received in this trial
   int steps_per_decision_;
   robot::HandPlanner plan_;
   double t_s_ = 0.0;
