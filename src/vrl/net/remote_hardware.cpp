@@ -63,16 +63,20 @@ bool RemoteClient::start_trial_session(core::LifecycleState& life, std::int64_t 
                            role_name(session_.role()), session_.endpoint()));
     return false;
   }
+  if (start_trial(trial, theta0_rad, home_x_m) != LinkStatus::kOk) {
+    life.fault(why_);
+    return false;
+  }
+  return life.activate();
+}
+
+LinkStatus RemoteClient::start_trial(std::int64_t trial, double theta0_rad, double home_x_m) {
   auto* ts = session_.trial.mutable_trial_start();
   ts->set_trial(trial);
   ts->set_theta0_rad(theta0_rad);
   ts->set_home_x_m(home_x_m);
   const pb::Envelope* r = nullptr;
-  if (exchange(session_.trial, r) != LinkStatus::kOk) {
-    life.fault(why_);
-    return false;
-  }
-  return life.activate();
+  return exchange(session_.trial, r);
 }
 
 void RemoteClient::reject(std::uint64_t& counter, std::string_view what, const std::string& why) {
@@ -96,7 +100,7 @@ void RemoteArm::configure() {
 }
 
 void RemoteArm::activate(double home_x_m) {
-  reply_ = nullptr;
+  reply_ = nullptr;  // the node's last reply is of the last trial
   if (start_trial_session(life_, ++trials_, theta0_rad_, home_x_m)) have_seq_ = false;
 }
 
@@ -104,16 +108,6 @@ void RemoteArm::estop(std::string_view reason) {
   reply_ = nullptr;
   session_.stop(reason, 0.2);
   life_.estop(reason);
-}
-
-LinkStatus RemoteArm::start_trial(std::int64_t trial, double theta0_rad, double home_x_m) {
-  auto* ts = session_.trial.mutable_trial_start();
-  ts->set_trial(trial);
-  ts->set_theta0_rad(theta0_rad);
-  ts->set_home_x_m(home_x_m);
-  const pb::Envelope* r = nullptr;
-  reply_ = nullptr;
-  return exchange(session_.trial, r);
 }
 
 LinkStatus RemoteArm::set_point(std::int64_t period, double t_s, double x_m, double xdot_m_s,

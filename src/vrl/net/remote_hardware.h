@@ -61,6 +61,9 @@ class RemoteClient {
   /// For kFault: the line for the event log ("" for none).
   const std::string& event() const { return event_; }
   NodeSession& session() { return session_; }
+  /// Period face: TrialStart (trial 1-based; the angle matters to a simulated robot carrying the
+  /// pole and to a virtual space, the home to the robot).
+  LinkStatus start_trial(std::int64_t trial, double theta0_rad, double home_x_m);
 
  protected:
   RemoteClient(NodeSession& session, const ClientOptions& options)
@@ -109,8 +112,6 @@ class RemoteArm final : public robot::Arm, public RemoteClient {
   /// period's truth. Faults the arm (kError) when the period does not run.
   void hold(std::int64_t period, double t_start_s);
 
-  /// Period face: TrialStart.
-  LinkStatus start_trial(std::int64_t trial, double theta0_rad, double home_x_m);
   /// Period face: one SetPoint; on kOk, reply() is the node's RobotState (its event empty and the
   /// arm active). A safety event or an inactive arm is kFault, with why() "robot: ...".
   LinkStatus set_point(std::int64_t period, double t_s, double x_m, double xdot_m_s, bool hold,
