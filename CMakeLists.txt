@@ -59,6 +59,14 @@ find_package(cppzmq REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 
+# The static libraries go into shared objects too (the Python module, a lab's hardware plugin);
+# without interposition the code is as fast as the executables' (and computes the same: only the
+# relocations differ)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-fno-semantic-interposition)
+endif()
+
 # The Python module (python/), with Debian's interpreter unless told otherwise: the python3 first
 # on a PATH may be one without Debian's numpy and pybind11. Not in the sanitizer build: an ASan
 # extension needs libasan preloaded into an uninstrumented interpreter, whose own allocations
@@ -74,12 +82,6 @@ if(VRL_PYTHON AND NOT VRL_SANITIZE AND NOT VRL_FUZZ)
   endif()
   if(pybind11_FOUND)
     set(VRL_WITH_PYTHON ON)
-    # the static libraries go into the module too; without interposition the code is as fast
-    # as the executables' (and computes the same: only the relocations differ)
-    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
-    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-      add_compile_options(-fno-semantic-interposition)
-    endif()
   else()
     message(STATUS "pybind11 or Python3 development files not found: the Python module is not built")
   endif()

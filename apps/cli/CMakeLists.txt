@@ -1,6 +1,6 @@
 add_executable(vrl main.cpp progress.cpp stop.cpp cmd_learn.cpp cmd_config.cpp cmd_study.cpp
   cmd_node.cpp cmd_up.cpp cmd_keygen.cpp cmd_view.cpp cmd_sweep.cpp cmd_replay.cpp cmd_fit_servo.cpp)
-target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net CLI11::CLI11)
+target_link_libraries(vrl PRIVATE vrl::experiment vrl::viewer vrl::net vrl::plugin CLI11::CLI11)
 set_target_properties(vrl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 vrl_unity(vrl)
 
@@ -33,6 +33,10 @@ if(VRL_BUILD_TESTS)
   foreach(_case embedded networked crash damage)
     add_test(NAME cli.replay.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/replay_test.sh ${_case} $<TARGET_FILE:vrl>)
   endforeach()
+  # a lab's hardware plugin, and one that is not there
+  add_test(NAME cli.hardware_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/plugin_test.sh $<TARGET_FILE:vrl> $<TARGET_FILE:vrl_lab_plugin>)
+  set_tests_properties(cli.hardware_plugin PROPERTIES TIMEOUT 300)
+  add_test(NAME cli.hardware_plugin_missing COMMAND ${expect} --rc 2 "hardware plugin '/nonexistent/liblab.so': no such file" $<TARGET_FILE:vrl> learn --hardware-plugin /nonexistent/liblab.so --out ${out}/u)
   add_test(NAME cli.slurm_engine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh fake $<TARGET_FILE:vrl>)
   add_test(NAME cli.slurm_cluster COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/slurm_test.sh cluster $<TARGET_FILE:vrl>)
   set_tests_properties(cli.slurm_engine cli.slurm_cluster PROPERTIES TIMEOUT 300)

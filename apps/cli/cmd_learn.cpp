@@ -15,6 +15,7 @@
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
+#include "vrl/plugin/hardware_plugin.h"
 #include "vrl/viewer/run_view.h"
 
 namespace vrl::cli {
@@ -31,6 +32,7 @@ struct LearnArgs {
   bool quiet = false;
   bool force = false;
   bool record_io = false;
+  std::string hardware_plugin;
   viewer::ViewFlags view;
 };
 
@@ -42,7 +44,10 @@ int run_learn(const LearnArgs& a) {
   if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto config = experiment::load_config(a.config, overrides);
-  auto env = experiment::make_env(config);
+  // the lab's library, loaded before the environment it builds and unloaded after it
+  std::unique_ptr<plugin::HardwarePlugin> hardware;
+  if (!a.hardware_plugin.empty()) hardware = std::make_unique<plugin::HardwarePlugin>(a.hardware_plugin);
+  auto env = hardware ? hardware->make_env(config) : experiment::make_env(config);
   if (a.force && !a.init.empty()) {
     // --force empties --out before the run reads its initial model
     const auto init = std::filesystem::weakly_canonical(a.init).parent_path();
@@ -67,6 +72,7 @@ int run_learn(const LearnArgs& a) {
   opt.stop_now = &g_stop_now;
   opt.command_line = g_command_line;
   opt.record_io = a.record_io;
+  if (hardware) opt.summary_extra["hardware_plugin"] = hardware->provenance();
   // the live view and recording, built only when asked for
   viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
   const auto s = experiment::run_learning(config, *env, opt);
@@ -102,6 +108,9 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_flag("--record-io", args->record_io,
                 "write io.vrlrec: every measurement the learner gets and every command it gives, with "
                 "times, for vrl replay");
+  cmd->add_option("--hardware-plugin", args->hardware_plugin,
+                  "run the stage on the environment this shared library builds (a lab's own arm, device "
+                  "or tracker; docs/hardware.md section 3b)");
   cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");
   cmd->add_option("--record-every", args->view.record_every, "with --record, keep the motion of every k-th trial (default 10)");
   out.push_back({cmd, [args] { return run_learn(*args); }});

@@ -19,6 +19,7 @@
 #include "view_flags.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/study.h"
+#include "vrl/plugin/hardware_plugin.h"
 #include "vrl/viewer/study_view.h"
 
 namespace vrl::cli {
@@ -35,6 +36,7 @@ struct StudyArgs {
   bool quiet = false;
   bool resume = false;
   bool force = false;
+  std::string hardware_plugin;
   EngineFlags engine;
   viewer::ViewFlags view = [] {
     viewer::ViewFlags f;
@@ -59,6 +61,22 @@ int run_study(const StudyArgs& a) {
   opt.force = a.force;
   opt.command_line = g_command_line;
   apply_engine_flags(a.engine, opt.engine, opt.slurm);
+  // the lab's library builds the stages it can; it outlives every environment it built
+  std::unique_ptr<plugin::HardwarePlugin> hardware;
+  if (!a.hardware_plugin.empty()) {
+    if (a.jobs > 1) {
+      throw core::InputError(fmt::format("--hardware-plugin runs the chains one at a time (one set of hardware): "
+                                         "--jobs {} cannot apply",
+                                         a.jobs));
+    }
+    hardware = std::make_unique<plugin::HardwarePlugin>(a.hardware_plugin);
+    opt.jobs = 1;
+    opt.make_env = [&hardware](const experiment::Config& c, nlohmann::json& extra) {
+      auto env = hardware->make_env_or_null(c);
+      if (env != nullptr) extra["hardware_plugin"] = hardware->provenance();
+      return env;
+    };
+  }
   opt.on_message = [&](const std::string& m) { progress.message(m); };
   // quiet, the observers still say what a pending stop waits for
   opt.observer_for = [&](const std::string& c, int s, experiment::EnvKind st) {
@@ -113,6 +131,9 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
                "replace the study in a non-empty --out: removes the files a study writes there first, "
                "and refuses, removing nothing, if the folder holds any other file")
       ->excludes("--resume");
+  t1->add_option("--hardware-plugin", a->hardware_plugin,
+                 "run the stages this shared library builds on it (a lab's own arm, device or tracker; "
+                 "docs/hardware.md section 3b), the others on vrl's stand-ins; chains run one at a time");
   add_engine_flags(t1, a->engine);
   add_view_flags(t1, a->view, "",
                  "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "

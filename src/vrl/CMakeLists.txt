@@ -1,5 +1,9 @@
-# dependencies point one way: core <- learning, tasks, physics <- robot, devices <- envs <- experiment <- net <- apps
-set(VRL_MODULES "core;learning;tasks;physics;robot;devices;envs;experiment;net;viewer" CACHE STRING "modules to build")
+# dependencies point one way: core <- learning, tasks, physics <- robot, devices <- envs <- experiment <- net, viewer, plugin <- apps
+set(VRL_MODULES "core;learning;tasks;physics;robot;devices;envs;experiment;net;viewer;plugin" CACHE STRING "modules to build")
+# the plugin loader came after the list: a build configured before it still gets it (vrl needs it)
+if(NOT "plugin" IN_LIST VRL_MODULES)
+  list(APPEND VRL_MODULES plugin)
+endif()
 foreach(module ${VRL_MODULES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

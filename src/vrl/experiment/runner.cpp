@@ -164,8 +164,9 @@ RunnerResult run_local(const std::vector<Chain>& chains_in, const RunnerOptions&
             }
           }
           ran = true;
-          auto env = make_env(c);
           RunOptions ro;
+          std::unique_ptr<envs::Env> env = opt.make_env ? opt.make_env(c, ro.summary_extra) : nullptr;
+          if (env == nullptr) env = make_env(c);
           ro.out_dir = dir.string();
           ro.init_model = init;
           ro.stop = opt.stop;
@@ -501,6 +502,10 @@ bool is_runner_file(const fs::path& rel, bool is_folder, const std::vector<std::
 RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& opt) {
   if (opt.jobs < 0) throw core::InputError(fmt::format("--jobs must be >= 0 (got {})", opt.jobs));
   if (opt.slurm.poll_s <= 0) throw core::InputError("slurm: the poll period must be > 0");
+  if (opt.make_env && opt.engine == Engine::slurm) {
+    // the cluster's tasks are other processes, built from the plan alone
+    throw core::InputError("--hardware-plugin runs with --engine local only");
+  }
   return opt.engine == Engine::slurm ? run_slurm(chains, opt) : run_local(chains, opt);
 }
 

@@ -66,6 +66,10 @@ struct RunnerOptions {
   std::function<RunObserver*(const std::string& chain, int seed, EnvKind stage)> observer_for;
   std::function<envs::ControlObserver*(const std::string& chain, int seed, EnvKind stage)>
       control_observer_for;
+  /// Builds a stage's environment in place of make_env (a lab's hardware plugin), or returns
+  /// null for a stage it does not build, which then runs on vrl's own; what it puts in
+  /// `summary_extra` goes into the stage's summary.json. Local engine only.
+  std::function<std::unique_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
   /// A stage has ended (run, or taken from its folder).
   std::function<void(const StageResult&)> on_stage_end;
   /// A line for the user (slurm: the job's id, failed tasks).

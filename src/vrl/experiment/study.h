@@ -53,6 +53,10 @@ struct StudyOptions {
   /// A stage's control-period observer (the live view's pendulum, pacing), ditto.
   std::function<envs::ControlObserver*(const std::string& condition, int seed, EnvKind stage)>
       control_observer_for;
+  /// Builds a stage's environment in place of make_env (a lab's hardware plugin), or returns
+  /// null for a stage it does not build, which then runs on vrl's own; what it puts in
+  /// `summary_extra` goes into the stage's summary.json. Local engine only.
+  std::function<std::unique_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
   /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
   /// or, with resume, when a finished stage has been taken from its folder.
   std::function<void(const StageResult&)> on_stage_end;
