@@ -117,3 +117,12 @@ if(VRL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# A lab's hardware plugins kept in their own trees, built with this vrl's compiler, flags and
+# libraries (the loader refuses any other): -DVRL_PLUGIN_DIRS="/lab/arm-plugin;/lab/tracker-plugin".
+# Each folder's CMakeLists.txt adds a MODULE library linking vrl::experiment (docs/hardware.md 3b).
+set(VRL_PLUGIN_DIRS "" CACHE STRING "folders of hardware plugins to build with vrl")
+foreach(_dir ${VRL_PLUGIN_DIRS})
+  get_filename_component(_name "${_dir}" NAME)
+  add_subdirectory("${_dir}" "${PROJECT_BINARY_DIR}/plugins/${_name}")
+endforeach()
