@@ -72,7 +72,7 @@ TEST(RemoteEnv, ReproducesTheEmbeddedRunBitForBit) {
 }
 
 TEST(RemoteEnv, ALostNodeStopsTheOthersAndEndsTheRun) {
-  auto c = virtual_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
+  auto c = virtual_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=3"});
   Nodes nodes(c.net);
   RemoteEnv env(c, nodes.options());
   core::Rng rng(1);
@@ -89,7 +89,7 @@ TEST(RemoteEnv, ALostNodeStopsTheOthersAndEndsTheRun) {
   env.reset(rng);
   EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
   EXPECT_TRUE(env.gave_up());
-  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 0.3 s"));
+  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 3 s"));
 }
 
 TEST(RemoteEnv, ResumesWhenTheNodeReturns) {

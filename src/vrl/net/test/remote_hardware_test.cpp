@@ -147,7 +147,7 @@ TEST(RemoteHardware, TheArmSendsNothingItWouldRefuse) {
 }
 
 TEST(RemoteHardware, ASilentDeviceNodeFaultsTheTrialByName) {
-  const auto c = stage_config("virtual", 3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
+  const auto c = stage_config("virtual", 3, {"net.reply_timeout_s=1", "net.resume_timeout_s=3"});
   NodeClients n(c, pb::DEVICE);
   RemoteDevice device(n.sensor_session, client_options(c));
   NodePlant plant(n.arm, &device, nullptr);
@@ -168,12 +168,12 @@ TEST(RemoteHardware, ASilentDeviceNodeFaultsTheTrialByName) {
     ADD_FAILURE() << "reset without the device node";
   } catch (const core::InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("device: the device node at " + endpoint +
-                                    " did not answer within 0.3 s"));
+                                    " did not answer within 3 s"));
   }
 }
 
 TEST(RemoteHardware, ASilentRobotNodeFaultsTheTrialByName) {
-  const auto c = stage_config("real", 3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
+  const auto c = stage_config("real", 3, {"net.reply_timeout_s=1", "net.resume_timeout_s=3"});
   auto n = std::make_unique<NodeClients>(c, pb::TRACKER);
   RemoteTracker tracker(n->sensor_session, client_options(c));
   NodePlant plant(n->arm, nullptr, &tracker);

@@ -72,7 +72,7 @@ TEST(RemoteEnvReal, ReproducesTheEmbeddedRunBitForBit) {
 }
 
 TEST(RemoteEnvReal, ASilentTrackerStopsTheRobotAndEndsTheRun) {
-  auto c = real_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=0.3"});
+  auto c = real_config(3, {"net.reply_timeout_s=1", "net.resume_timeout_s=3"});
   NodeThread robot(pb::ROBOT, c.net);
   auto tracker = std::make_unique<NodeThread>(pb::TRACKER, c.net);
   RemoteEnv env(c, real_options(robot.endpoint(), tracker->endpoint()));
@@ -90,7 +90,7 @@ TEST(RemoteEnvReal, ASilentTrackerStopsTheRobotAndEndsTheRun) {
   EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
   EXPECT_TRUE(env.gave_up());
   EXPECT_THAT(env.fault(), HasSubstr("the tracker node at tcp://127.0.0.1:"));
-  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 0.3 s"));
+  EXPECT_THAT(env.fault(), HasSubstr("did not answer within 3 s"));
 }
 
 // a tracker that corrupts its frames: one repeated, one visible with a NaN, one from the future

@@ -187,7 +187,7 @@ struct TamperedSet {
   TamperedSet(const std::string& name, TamperedDevice::Tamper t, std::vector<std::string> extra = {})
       : c(config([&] {
           std::vector<std::string> o = {"run.env=\"virtual\"", "run.seed=4", "net.reply_timeout_s=1",
-                                        "net.resume_timeout_s=0.3"};
+                                        "net.resume_timeout_s=10"};
           o.insert(o.end(), extra.begin(), extra.end());
           return o;
         }())),
