@@ -79,6 +79,12 @@ LinkStatus RemoteClient::start_trial(std::int64_t trial, double theta0_rad, doub
   return exchange(session_.trial, r);
 }
 
+void RemoteClient::estop_session(core::LifecycleState& life, std::string_view reason) {
+  // the node goes to its safe state first; the piece latches whether or not it answered
+  session_.stop(reason, 0.2);
+  life.estop(reason);
+}
+
 void RemoteClient::reject(std::uint64_t& counter, std::string_view what, const std::string& why) {
   const auto k = ++counter;
   if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
@@ -106,8 +112,7 @@ void RemoteArm::activate(double home_x_m) {
 
 void RemoteArm::estop(std::string_view reason) {
   reply_ = nullptr;
-  session_.stop(reason, 0.2);
-  life_.estop(reason);
+  estop_session(life_, reason);
 }
 
 LinkStatus RemoteArm::set_point(std::int64_t period, double t_s, double x_m, double xdot_m_s,
@@ -183,10 +188,7 @@ void RemoteDevice::activate() {
   if (start_trial_session(life_, ++trials_, 0.0, 0.0)) begin_trial();
 }
 
-void RemoteDevice::estop(std::string_view reason) {
-  session_.stop(reason, 0.2);
-  life_.estop(reason);
-}
+void RemoteDevice::estop(std::string_view reason) { estop_session(life_, reason); }
 
 void RemoteDevice::begin_trial() {
   last_stream_seq_ = last_reading_seq_ = 0;
@@ -325,10 +327,7 @@ void RemoteTracker::activate() {
   if (start_trial_session(life_, ++trials_, 0.0, 0.0)) begin_trial();
 }
 
-void RemoteTracker::estop(std::string_view reason) {
-  session_.stop(reason, 0.2);
-  life_.estop(reason);
-}
+void RemoteTracker::estop(std::string_view reason) { estop_session(life_, reason); }
 
 void RemoteTracker::begin_trial() {
   last_frame_seq_ = 0;

@@ -75,6 +75,8 @@ class RemoteClient {
   // interface face: TrialStart and kActive; false (kError) when the node did not start it
   bool start_trial_session(core::LifecycleState& life, std::int64_t trial, double theta0_rad,
                            double home_x_m);
+  // Stop to the node (best effort) and kEstopped, latched until configure()
+  void estop_session(core::LifecycleState& life, std::string_view reason);
   // counts a refused reading or frame and logs it (the first ten, then every thousandth)
   void reject(std::uint64_t& counter, std::string_view what, const std::string& why);
   // a stamp from the node, on this side's clock, and whether it is not from the future

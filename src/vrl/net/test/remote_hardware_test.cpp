@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@ namespace {
 using ::testing::HasSubstr;
 using vrl::test_util::fresh_dir;
 using vrl::test_util::slurp;
+namespace fs = std::filesystem;
 
 experiment::Config stage_config(const char* env, int trials, std::vector<std::string> extra = {}) {
   std::vector<std::string> o = {std::string("run.env=\"") + env + "\"", "run.seed=4",
@@ -49,29 +51,37 @@ struct NodeClients {
   std::uint64_t seed() const { return static_cast<std::uint64_t>(c.run.seed); }
 };
 
+// a learning run of `env` into `dir`
+experiment::RunSummary learn_into(const fs::path& dir, const experiment::Config& c,
+                                  envs::Env& env) {
+  experiment::RunOptions o;
+  o.out_dir = dir.string();
+  return experiment::run_learning(c, env, o);
+}
+
+void expect_same_run_files(const fs::path& a, const fs::path& b) {
+  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv", "config.toml"}) {
+    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
+  }
+}
+
 TEST(RemoteHardware, TheVirtualCompositionOverNodeClientsIsTheEmbeddedRun) {
   const auto c = stage_config("virtual", 5);
   const auto a = fresh_dir("embedded"), b = fresh_dir("clients");
   {
     envs::VirtualEnv env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed));
-    experiment::RunOptions o;
-    o.out_dir = a.string();
-    experiment::run_learning(c, env, o);
+    learn_into(a, c, env);
   }
   NodeClients n(c, pb::DEVICE);
   RemoteDevice device(n.sensor_session, client_options(c));
   NodePlant plant(n.arm, &device, nullptr);
   {
     envs::VirtualComposition env(c.task, c.timing, c.hardware, n.seed(), n.arm, device, plant);
-    experiment::RunOptions o;
-    o.out_dir = b.string();
-    const auto s = experiment::run_learning(c, env, o);
+    const auto s = learn_into(b, c, env);
     EXPECT_EQ(s.trials, 5);
     EXPECT_EQ(s.faults, 0);
   }
-  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv", "config.toml"}) {
-    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
-  }
+  expect_same_run_files(a, b);
   EXPECT_GT(slurp(b / "trace.csv").size(), 100u);
   EXPECT_EQ(n.sensor_session.stats().rejected_readings, 0u);
   EXPECT_GT(n.sensor_session.stats().requests, 100u);
@@ -82,24 +92,18 @@ TEST(RemoteHardware, TheRealCompositionOverNodeClientsIsTheEmbeddedRun) {
   const auto a = fresh_dir("embedded"), b = fresh_dir("clients");
   {
     envs::RealEnv env(c.task, c.timing, c.hardware, static_cast<std::uint64_t>(c.run.seed));
-    experiment::RunOptions o;
-    o.out_dir = a.string();
-    experiment::run_learning(c, env, o);
+    learn_into(a, c, env);
   }
   NodeClients n(c, pb::TRACKER);
   RemoteTracker tracker(n.sensor_session, client_options(c));
   NodePlant plant(n.arm, nullptr, &tracker);
   {
     envs::RealComposition env(c.task, c.timing, c.hardware, n.seed(), n.arm, tracker, plant);
-    experiment::RunOptions o;
-    o.out_dir = b.string();
-    const auto s = experiment::run_learning(c, env, o);
+    const auto s = learn_into(b, c, env);
     EXPECT_EQ(s.trials, 5);
     EXPECT_EQ(s.faults, 0);
   }
-  for (const char* f : {"trials.csv", "model.vrlm", "trace.csv", "config.toml"}) {
-    EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
-  }
+  expect_same_run_files(a, b);
   EXPECT_EQ(n.sensor_session.stats().rejected_frames, 0u);
 }
 
@@ -167,8 +171,8 @@ TEST(RemoteHardware, ASilentDeviceNodeFaultsTheTrialByName) {
     env.reset(rng);
     ADD_FAILURE() << "reset without the device node";
   } catch (const core::InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("device: the device node at " + endpoint +
-                                    " did not answer within 3 s"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("device: the device node at " + endpoint + " did not answer within 3 s"));
   }
 }
 
