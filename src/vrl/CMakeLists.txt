@@ -1,8 +1,12 @@
-# dependencies point one way: core <- learning, tasks, physics <- robot, devices <- envs <- experiment <- net, viewer, plugin <- apps
-set(VRL_MODULES "core;learning;tasks;physics;robot;devices;envs;experiment;net;viewer;plugin" CACHE STRING "modules to build")
+# dependencies point one way: core <- learning, tasks, physics <- robot, devices <- safety <- envs <- experiment <- net, viewer, plugin <- apps
+set(VRL_MODULES "core;learning;tasks;physics;robot;devices;safety;envs;experiment;net;viewer;plugin" CACHE STRING "modules to build")
 # the plugin loader came after the list: a build configured before it still gets it (vrl needs it)
 if(NOT "plugin" IN_LIST VRL_MODULES)
   list(APPEND VRL_MODULES plugin)
+endif()
+# so did the safety supervisor, which the environments link
+if(NOT "safety" IN_LIST VRL_MODULES)
+  list(APPEND VRL_MODULES safety)
 endif()
 foreach(module ${VRL_MODULES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
