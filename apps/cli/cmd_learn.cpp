@@ -45,9 +45,15 @@ int run_learn(const LearnArgs& a) {
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   const auto config = experiment::load_config(a.config, overrides);
   // the lab's library, loaded before the environment it builds and unloaded after it
-  std::unique_ptr<plugin::HardwarePlugin> hardware;
-  if (!a.hardware_plugin.empty()) hardware = std::make_unique<plugin::HardwarePlugin>(a.hardware_plugin);
-  auto env = hardware ? hardware->make_env(config) : experiment::make_env(config);
+  // (the environment holds the library: a driver thread given up in its code keeps both)
+  std::shared_ptr<plugin::HardwarePlugin> hardware;
+  if (!a.hardware_plugin.empty()) hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
+  std::shared_ptr<envs::Env> env;
+  if (hardware) {
+    env = plugin::shared_env(hardware, config);
+  } else {
+    env = experiment::make_env(config);
+  }
   if (a.force && !a.init.empty()) {
     // --force empties --out before the run reads its initial model
     const auto init = std::filesystem::weakly_canonical(a.init).parent_path();
@@ -75,8 +81,13 @@ int run_learn(const LearnArgs& a) {
   if (hardware) opt.summary_extra["hardware_plugin"] = hardware->provenance();
   // the live view and recording, built only when asked for
   viewer::RunView view(a.view, config, a.out, env->control_dt_s(), opt);
-  const auto s = experiment::run_learning(config, *env, opt);
+  const auto s = experiment::run_learning(config, std::move(env), opt);
   progress.finish();
+  if (!s.aborted.empty()) {
+    std::fprintf(stderr, "vrl: error: the run was aborted after trial %d: %s (the files in %s are complete)\n",
+                 s.trials, s.aborted.c_str(), a.out.c_str());
+    return 3;
+  }
   std::printf("%s after %d trials (first success: %s), %d units, %.1f s; results in %s\n",
               s.reached ? "stop rule met" : (s.interrupted ? "interrupted" : "trial cap reached"),
               s.trials, s.first_success ? std::to_string(s.first_success).c_str() : "none",

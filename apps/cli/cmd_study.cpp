@@ -62,17 +62,17 @@ int run_study(const StudyArgs& a) {
   opt.command_line = g_command_line;
   apply_engine_flags(a.engine, opt.engine, opt.slurm);
   // the lab's library builds the stages it can; it outlives every environment it built
-  std::unique_ptr<plugin::HardwarePlugin> hardware;
+  std::shared_ptr<plugin::HardwarePlugin> hardware;
   if (!a.hardware_plugin.empty()) {
     if (a.jobs > 1) {
       throw core::InputError(fmt::format("--hardware-plugin runs the chains one at a time (one set of hardware): "
                                          "--jobs {} cannot apply",
                                          a.jobs));
     }
-    hardware = std::make_unique<plugin::HardwarePlugin>(a.hardware_plugin);
+    hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
     opt.jobs = 1;
-    opt.make_env = [&hardware](const experiment::Config& c, nlohmann::json& extra) {
-      auto env = hardware->make_env_or_null(c);
+    opt.make_env = [hardware](const experiment::Config& c, nlohmann::json& extra) {
+      auto env = plugin::shared_env_or_null(hardware, c);
       if (env != nullptr) extra["hardware_plugin"] = hardware->provenance();
       return env;
     };
@@ -100,8 +100,17 @@ int run_study(const StudyArgs& a) {
     std::printf("%d stages were finished in an earlier run and reused (--resume)\n", progress.resumed_count());
   }
   std::printf("Table 1: trials on the real task (median, range; paper)\n");
-  for (const auto& row : table["conditions"]) std::printf("%s\n", table_row_text(row).c_str());
+  int aborted = 0;
+  for (const auto& row : table["conditions"]) {
+    std::printf("%s\n", table_row_text(row).c_str());
+    aborted += static_cast<int>(row["aborted"].size());
+  }
   std::printf("summary: %s/index.md\n", a.out.c_str());
+  if (aborted > 0) {
+    std::fprintf(stderr, "vrl: error: %d stage%s aborted (see above; their chains did not go on); the files in %s "
+                         "are complete\n", aborted, aborted == 1 ? " was" : "s were", a.out.c_str());
+    return 3;
+  }
   return 0;
 }
 

@@ -195,7 +195,14 @@ std::string table_row_text(const nlohmann::json& row) {
     text += fmt::format("  range {} to {}", seeds.front().second ? capped(seeds.front().first) : value(seeds.front().first),
                         seeds.back().second ? capped(seeds.back().first) : value(seeds.back().first));
   }
-  return text + fmt::format("  (paper {})", value(row.at("paper").get<double>()));
+  text += fmt::format("  (paper {})", value(row.at("paper").get<double>()));
+  if (row.contains("aborted")) {
+    for (const auto& a : row.at("aborted")) {
+      text += fmt::format("\n    seed {}: aborted in the {} stage after {} trials ({})", a.at("seed").get<int>(),
+                          a.at("stage").get<std::string>(), a.at("trials").get<int>(), a.at("reason").get<std::string>());
+    }
+  }
+  return text;
 }
 
 std::string init_model_warning(const std::string& path) {

@@ -54,11 +54,11 @@ study_out_reuse)
   [ $rc -eq 2 ] || fail "--force with --resume: $rc $err"
   ;;
 study_disk_full)
-  # table1.json, which holds every stage's times and the provenance (2.6 KB), is the largest
-  # file vrl itself writes in a one-trial study (config.toml: 1.9 KB): it fails, and the study
-  # says so
+  # table1.json, which holds every stage's times and the provenance (3.8 KB with two seeds), is
+  # the largest file vrl itself writes in a one-trial study (config.toml: 2.1 KB, a trace under
+  # 3 KB): it fails, and the study says so
   d=$tmp/study
-  run limited 2 "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --out "$d"
+  run limited 3 "$vrl" study table1 --seeds 2 --max-trials 1 --quiet --out "$d"
   [ $rc -eq 2 ] || fail "expected exit 2 when a write fails, got $rc: $err"
   grep -qE "writing '$d/table1.json' failed: File too large" <<<"$err" || fail "message: $err"
   [ ! -e "$d/table1.json" ] || fail "a table1.json of $(stat -c %s "$d/table1.json") bytes"

@@ -1,5 +1,7 @@
 #include "vrl/envs/arm_envs.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -36,6 +38,7 @@ void validate(const HardwareParams& p, const TimingParams& t) {
   devices::validate(p.hand_estimator);
   devices::validate(p.pendulum_estimator);
   devices::validate(p.hand_fit);
+  safety::validate(p.safety);
   core::require(p.warmup_s >= 0.0 && p.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", p.warmup_s);
 }
 
@@ -49,6 +52,12 @@ namespace {
 const TaskParams& validated(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw) {
   validate(task, timing);
   devices::validate(hw.device);  // its rate sizes the hand fit
+  safety::validate(hw.safety);
+  if (hw.safety.workspace_x_m < task.failure.x_max_m) {
+    throw core::InputError(fmt::format("safety.workspace_x_m ({} m) is smaller than failure.x_max_m ({} m): the "
+                                       "supervisor would stop the arm inside the task's own region",
+                                       hw.safety.workspace_x_m, task.failure.x_max_m));
+  }
   core::require(hw.warmup_s >= 0.0 && hw.warmup_s <= 10.0, "hardware.warmup_s", "in [0, 10]", hw.warmup_s);
   return task;
 }
@@ -60,25 +69,80 @@ ArmEnvBase::ArmEnvBase(const TaskParams& task, const TimingParams& timing, const
     : task_(validated(task, timing, hw)),
       timing_(timing),
       hw_(hw),
+      supervisor_(hw.safety),
       arm_(arm),
       plant_(plant),
       steps_per_decision_(core::steps_per(timing.control_dt_s, timing.decision_dt_s)),
       physics_per_control_(core::steps_per(timing.physics_dt_s, timing.control_dt_s)),
       sensor_rng_(sensor_seed(run_seed)),
-      plan_(task.planner.move_duration_s) {}
+      plan_(task.planner.move_duration_s) {
+  arm_piece_ = supervisor_.add("arm", arm);
+  plant_piece_ = supervisor_.add("plant");
+}
+
+bool ArmEnvBase::arm_ok(double t_s, double x_command_m, bool warmup) {
+  robot::HandMeasurement m;
+  {
+    safety::CallScope call(supervisor_.monitor(), arm_piece_, "measure");
+    m = arm_.measure();
+  }
+  return supervisor_.check_arm(m, t_s, x_command_m, warmup);
+}
+
+bool ArmEnvBase::overran() {
+  const double late = plant_.period_lateness_s();
+  if (late <= timing_.physics_dt_s) {
+    late_in_a_row_ = 0;
+    return false;
+  }
+  ++late_periods_total_;
+  ++late_in_a_row_;
+  const auto& p = supervisor_.params();
+  if (late > p.max_overrun_s) {
+    fault_ = fmt::format("overrun: control period {} began {:.3f} s late (safety.max_overrun_s = {} s); the arm "
+                         "holds and the trial is void", seq_, late, p.max_overrun_s);
+  } else if (late_in_a_row_ >= p.max_late_periods) {
+    fault_ = fmt::format("overrun: {} control periods in a row began late (safety.max_late_periods = {}); the arm "
+                         "holds and the trial is void", late_in_a_row_, p.max_late_periods);
+  } else {
+    return false;
+  }
+  safety::CallScope call(supervisor_.monitor(), arm_piece_, "deactivate");
+  arm_.deactivate();
+  return true;
+}
 
 Observation ArmEnvBase::reset(core::Rng& rng) {
+  if (const auto why = supervisor_.stop_reason(); !why.empty()) {
+    throw core::InputError(std::string(name()) + " environment: a safety stop latched (" + std::string(why) +
+                           "); recovery is a new run");
+  }
+  supervisor_.begin_trial();
+  auto& mon = supervisor_.monitor();
   const double theta0 = core::deg_to_rad(task_.theta0_std_deg) * rng.normal();
-  plant_.begin_trial(theta0);
-  arm_.deactivate();
-  arm_.configure();
-  arm_.activate(0.0);
+  {
+    safety::CallScope call(mon, plant_piece_, "begin_trial");
+    plant_.begin_trial(theta0);
+  }
+  {
+    safety::CallScope call(mon, arm_piece_, "deactivate");
+    arm_.deactivate();
+  }
+  {
+    safety::CallScope call(mon, arm_piece_, "configure");
+    arm_.configure();
+  }
+  {
+    safety::CallScope call(mon, arm_piece_, "activate");
+    arm_.activate(0.0);
+  }
   if (arm_.state() != core::Lifecycle::kActive) {
     throw core::InputError(std::string(name()) + " environment: the arm did not activate at home: " +
                            std::string(arm_.error()));
   }
   plan_.reset();
   seq_ = 0;
+  late_in_a_row_ = 0;
   fault_.clear();
   begin(theta0, rng);
   if (const auto why = sensor_fault(); !why.empty()) {
@@ -88,13 +152,21 @@ Observation ArmEnvBase::reset(core::Rng& rng) {
   const double dt = timing_.control_dt_s;
   const double h = timing_.physics_dt_s;
   const bool held = run_warmup(hw_.warmup_s, dt, [&](std::int64_t index, double t0, double t1) {
-    plant_.begin_period(index, t0, t1, true);
+    {
+      safety::CallScope call(mon, plant_piece_, "begin_period");
+      plant_.begin_period(index, t0, t1, true);
+    }
     if (arm_.state() != core::Lifecycle::kActive) return false;
     for (int k = 1; k <= physics_per_control_; ++k) {
-      plant_.physics_step(t0 + k * h, true, sensor_rng_);
+      {
+        safety::CallScope call(mon, plant_piece_, "physics_step");
+        plant_.physics_step(t0 + k * h, true, sensor_rng_);
+      }
       deliver(t0 + k * h);
     }
     if (!sensor_fault().empty()) return false;
+    // the held arm's own measurement: valid, finite and inside the workspace
+    if (!arm_ok(t1, 0.0, true)) return false;
     double x_meas = 0.0;
     obs_valid_ = measure(t1, obs_, x_meas);
     return true;
@@ -126,19 +198,29 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
     return r;
   }
   plan_.decide(u_m);
+  auto& mon = supervisor_.monitor();
   const double dt = timing_.control_dt_s;
   const double h = timing_.physics_dt_s;
   const auto period = [&] {
     PeriodResult out;
     const auto target = period_target(plan_, dt);
-    arm_.command({t_s_, ++seq_, target});
+    {
+      safety::CallScope call(mon, arm_piece_, "command");
+      arm_.command({t_s_, ++seq_, target});
+    }
     if (arm_.state() != core::Lifecycle::kActive) {
       fault_ = "arm: " + std::string(arm_.error());
       return out;
     }
-    plant_.begin_period(static_cast<std::int64_t>(seq_), t_s_, t_s_ + dt, false);
+    {
+      safety::CallScope call(mon, plant_piece_, "begin_period");
+      plant_.begin_period(static_cast<std::int64_t>(seq_), t_s_, t_s_ + dt, false);
+    }
     for (int k = 0; k < physics_per_control_; ++k) {
-      plant_.physics_step(t_s_ + (k + 1) * h, false, sensor_rng_);
+      {
+        safety::CallScope call(mon, plant_piece_, "physics_step");
+        plant_.physics_step(t_s_ + (k + 1) * h, false, sensor_rng_);
+      }
       deliver(t_s_ + (k + 1) * h);
     }
     plan_.advance(dt);
@@ -147,6 +229,17 @@ StepResult ArmEnvBase::step(double u_m, core::Rng& /*rng*/) {
     // estimate that outlives its data
     if (auto why = sensor_fault(); !why.empty()) {
       fault_ = std::move(why);
+      obs_valid_ = false;
+      return out;
+    }
+    // a late period holds the arm: no burst of catch-up set points
+    if (overran()) {
+      obs_valid_ = false;
+      return out;
+    }
+    // the arm's own measurement against its set point: a safety stop when it fails
+    if (!arm_ok(t_s_, target.x_m, false)) {
+      fault_ = std::string(supervisor_.stop_reason());
       obs_valid_ = false;
       return out;
     }
@@ -199,20 +292,44 @@ void RealStandIns::PolePlant::physics_step(double t_s, bool hold, core::Rng& rng
 VirtualComposition::VirtualComposition(const TaskParams& task, const TimingParams& timing,
                                        const HardwareParams& hw, std::uint64_t run_seed, robot::Arm& arm,
                                        devices::InputDevice& device, Plant& plant)
-    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(device), space_(task, timing, hw) {}
+    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(device), space_(task, timing, hw) {
+  sensor_piece_ = supervisor_.add("device", device);
+}
+
+namespace {
+// a sensor's trial start: a trial restarts its schedule
+template <class Sensor>
+void restart(Sensor& s, safety::CallMonitor& mon, int piece) {
+  {
+    safety::CallScope call(mon, piece, "deactivate");
+    s.deactivate();
+  }
+  {
+    safety::CallScope call(mon, piece, "configure");
+    s.configure();
+  }
+  safety::CallScope call(mon, piece, "activate");
+  s.activate();
+}
+}  // namespace
 
 void VirtualComposition::begin(double theta0_rad, core::Rng&) {
-  // a trial restarts simulated time, so the device restarts its schedule
-  input_.deactivate();
-  input_.configure();
-  input_.activate();
+  restart(input_, supervisor_.monitor(), sensor_piece_);
   space_.begin(theta0_rad);
 }
 
-void VirtualComposition::deliver(double t_s) { space_.on_reading(input_.latest(t_s)); }
+void VirtualComposition::deliver(double t_s) {
+  safety::CallScope call(supervisor_.monitor(), sensor_piece_, "latest");
+  space_.on_reading(input_.latest(t_s));
+}
 
 bool VirtualComposition::measure(double t_s, Observation& obs, double& x_measured_m) {
-  return space_.measure(t_s, input_.latest(t_s), obs, x_measured_m);
+  devices::DeviceReading reading;
+  {
+    safety::CallScope call(supervisor_.monitor(), sensor_piece_, "latest");
+    reading = input_.latest(t_s);
+  }
+  return space_.measure(t_s, reading, obs, x_measured_m);
 }
 
 namespace {
@@ -227,17 +344,24 @@ std::string VirtualComposition::sensor_fault() const { return fault_of("device",
 RealComposition::RealComposition(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                                  std::uint64_t run_seed, robot::Arm& arm, devices::MotionTracker& tracker,
                                  Plant& plant)
-    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(tracker), space_(hw.pendulum_estimator) {}
+    : ArmEnvBase(task, timing, hw, run_seed, arm, plant), input_(tracker), space_(hw.pendulum_estimator) {
+  sensor_piece_ = supervisor_.add("tracker", tracker);
+}
 
 void RealComposition::begin(double, core::Rng&) {
-  input_.deactivate();
-  input_.configure();
-  input_.activate();
+  restart(input_, supervisor_.monitor(), sensor_piece_);
   space_.begin();
 }
 
 void RealComposition::deliver(double t_s) {
-  while (input_.poll(t_s, frame_)) space_.on_frame(frame_);
+  auto& mon = supervisor_.monitor();
+  while (true) {
+    {
+      safety::CallScope call(mon, sensor_piece_, "poll");
+      if (!input_.poll(t_s, frame_)) return;
+    }
+    space_.on_frame(frame_);
+  }
 }
 
 bool RealComposition::measure(double t_s, Observation& obs, double& x_measured_m) {

@@ -18,6 +18,7 @@
 #include "vrl/physics/arm_world.h"
 #include "vrl/robot/arm.h"
 #include "vrl/robot/sim_arm.h"
+#include "vrl/safety/supervisor.h"
 
 namespace vrl::envs {
 
@@ -42,6 +43,7 @@ struct HardwareParams {
   devices::HandFitParams hand_fit;
   HandAccel hand_accel = HandAccel::kFit;  ///< virtual only
   double warmup_s = 0.1;  ///< sensors run this long, hand held still, before a trial starts
+  safety::SafetyParams safety;  ///< the supervisor's limits ([safety])
 };
 
 /// The seed of the sensors' own noise stream, derived from the run seed. Sensor noise has its
@@ -72,6 +74,11 @@ class Plant {
   /// warm-up holds the world still), then the simulated sensors sample their truth at `t_s`,
   /// with noise from `rng`.
   virtual void physics_step(double t_s, bool hold, core::Rng& rng) = 0;
+  /// How late the latest physics step of the current period began, in seconds (0 when on
+  /// time): a plant on the wall clock (WallClockPlant) reports it, a simulated one never is.
+  virtual double period_lateness_s() const { return 0.0; }
+  /// Whether its physics steps keep the wall clock's pace.
+  virtual bool paced() const { return false; }
 };
 
 /// Common loop of the two compositions: plan, command the arm, advance the plant, measure.
@@ -82,6 +89,13 @@ class ArmEnvBase : public Env {
   int control_steps_per_decision() const override { return steps_per_decision_; }
   double control_dt_s() const override { return timing_.control_dt_s; }
   std::string_view fault() const override { return fault_; }
+  void shutdown() override { supervisor_.deactivate_all(); }
+  /// E-stops every piece, the one whose call is running (a hung one) last.
+  void estop(std::string_view reason) override { supervisor_.estop_all(reason, supervisor_.monitor().current().piece); }
+  std::string_view safety_stop() const override { return supervisor_.stop_reason(); }
+  std::int64_t late_periods() const override { return late_periods_total_; }
+  bool paced() const override { return plant_.paced(); }
+  safety::CallMonitor* call_monitor() override { return &supervisor_.monitor(); }
 
  protected:
   /// Validates the settings (throws core::InputError). `arm` and `plant` must outlive the
@@ -101,8 +115,17 @@ class ArmEnvBase : public Env {
   TaskParams task_;
   TimingParams timing_;
   HardwareParams hw_;
+  /// Every piece is registered with it; subclasses add their sensor and mark its calls.
+  safety::Supervisor supervisor_;
+  int sensor_piece_ = -1;  ///< the sensor's index in supervisor_, once added
 
  private:
+  // the arm's own measurement at the end of a period, checked (a safety stop when it fails)
+  bool arm_ok(double t_s, double x_command_m, bool warmup);
+  // the plant's lateness after a period: a period too late, or too many late in a row, hold the
+  // arm and void the trial (true); never a burst of catch-up set points
+  bool overran();
+
   robot::Arm& arm_;
   Plant& plant_;
   int steps_per_decision_;
@@ -114,6 +137,10 @@ class ArmEnvBase : public Env {
   Observation obs_;
   bool obs_valid_ = false;
   std::string fault_;
+  int arm_piece_ = -1;
+  int plant_piece_ = -1;
+  int late_in_a_row_ = 0;
+  std::int64_t late_periods_total_ = 0;
 };
 
 /// The virtual stage over any arm and input device: the arm moves the device, and eq. (1) is
@@ -202,6 +229,8 @@ class VirtualEnv final : private VirtualStandIns, public VirtualComposition {
  public:
   VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
              std::uint64_t run_seed = 1);
+  /// The stand-ins are vrl's own code, which does not hang.
+  bool needs_watchdog() const override { return false; }
 };
 
 /// The real stage embedded: RealComposition over the stand-ins.
@@ -209,6 +238,8 @@ class RealEnv final : private RealStandIns, public RealComposition {
  public:
   RealEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
           std::uint64_t run_seed = 1);
+  /// The stand-ins are vrl's own code, which does not hang.
+  bool needs_watchdog() const override { return false; }
   /// Simulator truth, for tests and the estimator's error only; the learner never sees it.
   double true_theta_rad() const { return arm.world().pole_theta_rad(); }
 };

@@ -7,6 +7,10 @@
 
 #include "vrl/core/rng.h"
 
+namespace vrl::safety {
+class CallMonitor;
+}  // namespace vrl::safety
+
 namespace vrl::envs {
 
 /// What the learner is given: the estimated state, never a simulator's hidden truth.
@@ -80,6 +84,30 @@ class Env {
   /// Why the last step() ended with kFault (a sensor, the arm or a link); empty otherwise.
   virtual std::string_view fault() const = 0;
   void set_observer(ControlObserver* observer) { observer_ = observer; }
+  ControlObserver* observer() const { return observer_; }
+
+  // What the safety supervisor (safety/supervisor.h) needs of an environment; the defaults are
+  // those of an environment without hardware.
+
+  /// The run's normal end: every piece of hardware deactivated, once, before anything is
+  /// destroyed.
+  virtual void shutdown() {}
+  /// A fault of the run (an exception, a signal, a hung call): every piece e-stopped, once. It
+  /// may be called from another thread while a call of the environment hangs.
+  virtual void estop(std::string_view /*reason*/) {}
+  /// Why a safety stop latched (the hardware left its limits): the run must end, and recovery
+  /// is a new run. Empty while none did.
+  virtual std::string_view safety_stop() const { return {}; }
+  /// Control periods that began late on a wall-clock plant, over the environment's life.
+  virtual std::int64_t late_periods() const { return 0; }
+  /// Whether it keeps the wall clock's pace (trials.csv then counts late periods per trial).
+  virtual bool paced() const { return false; }
+  /// Whether it runs code vrl does not own (a lab's hardware) whose calls may hang: a watched
+  /// run (envs::WatchedEnv) then runs it on a driver thread under a watchdog.
+  virtual bool needs_watchdog() const { return true; }
+  /// The monitor of its hardware calls, which the watchdog reads to name a hung call (may be
+  /// null: the watchdog then times the whole reset or step).
+  virtual safety::CallMonitor* call_monitor() { return nullptr; }
 
  protected:
   ControlObserver* observer_ = nullptr;

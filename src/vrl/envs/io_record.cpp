@@ -112,7 +112,9 @@ RecordingEnv::RecordingEnv(Env& inner, const std::filesystem::path& path, IoReco
 RecordingEnv::~RecordingEnv() {
   inner_.set_observer(nullptr);
   if (file_ != nullptr) {
-    // an exception is on its way (the run failed): keep what can be kept, quietly
+    // an exception is on its way (the run failed): keep what can be kept, quietly, and the
+    // trial it cut short marked void, so that a replay ends where the run's files do
+    if (trial_ != 0 && !voided_) void_trial();
     try {
       flush_trial();
     } catch (const core::InputError&) {
@@ -133,6 +135,7 @@ void RecordingEnv::flush_trial() {
                   std::fflush(file_) == 0;
   chunk_.clear();
   trial_ = 0;
+  voided_ = false;
   if (!ok) {
     throw core::InputError(
         fmt::format("writing the record '{}' failed: {}", path_.string(), std::strerror(errno)));
@@ -142,7 +145,15 @@ void RecordingEnv::flush_trial() {
 Observation RecordingEnv::reset(core::Rng& rng) {
   flush_trial();
   trial_ = ++trials_begun_;
-  const Observation o = inner_.reset(rng);
+  Observation o;
+  try {
+    o = inner_.reset(rng);
+  } catch (...) {
+    // a trial that never started is not in the record: a replay ends after the one before
+    trial_ = 0;
+    --trials_begun_;
+    throw;
+  }
   chunk_ += 'R';
   put_obs(chunk_, o);
   put(chunk_, ns_since(t0_));
@@ -150,7 +161,14 @@ Observation RecordingEnv::reset(core::Rng& rng) {
 }
 
 StepResult RecordingEnv::step(double u_m, core::Rng& rng) {
-  const StepResult r = inner_.step(u_m, rng);
+  StepResult r;
+  try {
+    r = inner_.step(u_m, rng);
+  } catch (...) {
+    // the trial cut short is void in the record, as the run makes it
+    void_trial();
+    throw;
+  }
   chunk_ += 'S';
   put(chunk_, u_m);
   put(chunk_, static_cast<std::uint8_t>(r.status == StepStatus::kRunning  ? 0
@@ -172,7 +190,11 @@ void RecordingEnv::on_control_step(const ControlSample& s) {
   if (observer_ != nullptr) observer_->on_control_step(s);
 }
 
-void RecordingEnv::void_trial() { chunk_ += 'V'; }
+void RecordingEnv::void_trial() {
+  if (voided_) return;
+  chunk_ += 'V';
+  voided_ = true;
+}
 
 void RecordingEnv::close() {
   if (file_ == nullptr) return;

@@ -66,11 +66,18 @@ class RecordingEnv final : public Env, private ControlObserver {
   int control_steps_per_decision() const override { return inner_.control_steps_per_decision(); }
   double control_dt_s() const override { return inner_.control_dt_s(); }
   std::string_view fault() const override { return inner_.fault(); }
+  void shutdown() override { inner_.shutdown(); }
+  void estop(std::string_view reason) override { inner_.estop(reason); }
+  std::string_view safety_stop() const override { return inner_.safety_stop(); }
+  std::int64_t late_periods() const override { return inner_.late_periods(); }
+  bool paced() const override { return inner_.paced(); }
+  bool needs_watchdog() const override { return inner_.needs_watchdog(); }
+  safety::CallMonitor* call_monitor() override { return inner_.call_monitor(); }
 
   /// Writes the trial just ended (else the next reset() or close() does). Throws
   /// core::InputError naming the file when the write fails.
   void end_trial() { flush_trial(); }
-  /// Marks the trial in progress void: the run ended it by a second stop.
+  /// Marks the trial in progress void: the run ended it by a second stop or a fault.
   void void_trial();
   /// Writes the trial in progress and closes the file. Throws core::InputError naming the
   /// file when a write fails; what was written before stays whole.
@@ -85,6 +92,7 @@ class RecordingEnv final : public Env, private ControlObserver {
   std::FILE* file_ = nullptr;
   std::string chunk_;  // the trial in progress, its events only
   int trial_ = 0;      // the trial in progress; 0 before the first
+  bool voided_ = false;  // the trial in progress was marked void
   int trials_begun_ = 0;
   std::chrono::steady_clock::time_point t0_;
 };

@@ -45,6 +45,8 @@ class SimEnv final : public Env {
   double control_dt_s() const override { return timing_.control_dt_s; }
   /// The ideal robot and eq. (1) have no sensors to fail.
   std::string_view fault() const override { return {}; }
+  /// vrl's own code, which does not hang.
+  bool needs_watchdog() const override { return false; }
 
  private:
   Observation observe() const;

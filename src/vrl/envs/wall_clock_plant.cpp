@@ -1,5 +1,6 @@
 #include "vrl/envs/wall_clock_plant.h"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -29,7 +30,12 @@ WallClockPlant::WallClockPlant(double physics_dt_s, Clock clock)
   if (!clock_.sleep_until_s) clock_.sleep_until_s = steady_sleep_until_s;
 }
 
-void WallClockPlant::begin_trial(double) { started_ = false; }
+void WallClockPlant::begin_trial(double) {
+  started_ = false;
+  period_late_s_ = 0.0;
+}
+
+void WallClockPlant::begin_period(std::int64_t, double, double, bool) { period_late_s_ = 0.0; }
 
 void WallClockPlant::physics_step(double t_s, bool, core::Rng&) {
   const double now = clock_.now_s();
@@ -42,6 +48,7 @@ void WallClockPlant::physics_step(double t_s, bool, core::Rng&) {
   const double due = origin_s_ + t_s;
   if (now > due + dt_s_) {
     ++overruns_;
+    period_late_s_ = std::max(period_late_s_, now - due);
     return;
   }
   if (now < due) clock_.sleep_until_s(due);

@@ -15,8 +15,10 @@ namespace vrl::envs {
 /// hardware's pace. A trial's clock starts at its first physics step (the warm-up's first,
 /// at a negative trial time): trial time = wall clock − the trial's origin. The lab's device and
 /// tracker stamp their readings with trial_time_s(). A step whose deadline has already passed
-/// by more than one physics step returns at once and counts as an overrun: late steps run back
-/// to back until the loop is on time again, and none is skipped.
+/// by more than one physics step returns at once and counts as an overrun, and the period's
+/// lateness (period_lateness_s) tells the composition, whose supervisor holds the arm and voids
+/// the trial when it is too late (safety.max_overrun_s, safety.max_late_periods): no burst of
+/// catch-up set points follows a stall.
 class WallClockPlant final : public Plant {
  public:
   /// The clock, replaceable for tests: `now_s` reads a monotonic clock in seconds and
@@ -32,6 +34,8 @@ class WallClockPlant final : public Plant {
 
   /// The next physics step starts the trial's clock again.
   void begin_trial(double theta0_rad) override;
+  /// Starts measuring the period's lateness.
+  void begin_period(std::int64_t index, double t_start_s, double t_end_s, bool hold) override;
   /// Returns when trial time reaches `t_s`. `hold` and `rng` are the simulation's: the real
   /// world cannot be held, and it samples its own sensors.
   void physics_step(double t_s, bool hold, core::Rng& rng) override;
@@ -39,6 +43,9 @@ class WallClockPlant final : public Plant {
   /// Trial time now, in seconds: what the lab's sensors stamp their readings with. Before the
   /// trial's first physics step it is 0.
   double trial_time_s() const;
+  /// How late the period's latest late step began (0 when every one was on time).
+  double period_lateness_s() const override { return period_late_s_; }
+  bool paced() const override { return true; }
   /// Steps that began more than one physics step after their deadline, over the plant's life.
   std::int64_t overruns() const { return overruns_; }
 
@@ -48,6 +55,7 @@ class WallClockPlant final : public Plant {
   bool started_ = false;
   double origin_s_ = 0.0;
   std::int64_t overruns_ = 0;
+  double period_late_s_ = 0.0;
 };
 
 }  // namespace vrl::envs

@@ -162,6 +162,12 @@ void visit(V& v, C& c) {
   devices::visit(v, hw.pendulum_estimator);
   devices::visit(v, hw.hand_fit);
   v("hardware.hand_accel", hw.hand_accel, "virtual: fit | difference");
+  v("safety.call_timeout_s", hw.safety.call_timeout_s, "s; a hardware call running longer is hung");
+  v("safety.max_tracking_error_m", hw.safety.max_tracking_error_m, "m, measured hand against its set point");
+  v("safety.max_measure_age_s", hw.safety.max_measure_age_s, "s, the arm's measurement");
+  v("safety.workspace_x_m", hw.safety.workspace_x_m, "m, |measured hand| about x = 0");
+  v("safety.max_overrun_s", hw.safety.max_overrun_s, "s, a control period's lateness (wall clock)");
+  v("safety.max_late_periods", hw.safety.max_late_periods, "control periods in a row");
   auto& n = c.net;
   v("net.clock", n.clock, "lockstep | realtime");
   v("net.bind_host", n.bind_host, "address nodes listen on; non-loopback requires CURVE");

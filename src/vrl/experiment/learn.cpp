@@ -21,6 +21,8 @@
 #include "vrl/core/fnv1a.h"
 #include "vrl/core/units.h"
 #include "vrl/envs/io_record.h"
+#include "vrl/envs/watched_env.h"
+#include "vrl/safety/supervisor.h"
 #include "vrl/experiment/provenance.h"
 #include "vrl/learning/model_file.h"
 
@@ -210,6 +212,7 @@ RunSummary RunSummary::from_json(const nlohmann::json& j) {
   s.steps = j.at("steps").get<std::int64_t>();
   s.best_hold_s = j.at("best_hold_s").get<double>();
   s.faults = j.at("faults").get<int>();
+  s.late_periods = j.value("late_periods", std::int64_t{0});  // absent before the supervisor
   s.aborted = j.at("aborted").is_null() ? "" : j.at("aborted").get<std::string>();
   s.wall_s = j.at("wall_s").get<double>();
   return s;
@@ -234,6 +237,7 @@ nlohmann::json RunSummary::to_json(const Config& c, const nlohmann::json& init) 
       {"init_model", init},
       {"config_hash", config_hash(to_toml(c))},
       {"faults", faults},
+      {"late_periods", late_periods},
       {"aborted", aborted.empty() ? nlohmann::json(nullptr) : nlohmann::json(aborted)},
       {"format", "vrl-summary/1"},
   };
@@ -286,7 +290,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   }
   write_file_atomically(dir / "config.toml", to_toml(c));
   RowFile trials_csv(dir / "trials.csv");
-  trials_csv.append("trial,steps,hold_s,units_critic,units_actor,success,end\n");
+  // a wall-clock run counts its late control periods per trial
+  const bool paced = world.paced();
+  trials_csv.append(paced ? "trial,steps,hold_s,units_critic,units_actor,success,end,late_periods\n"
+                          : "trial,steps,hold_s,units_critic,units_actor,success,end\n");
 
   // separate streams, so that changing the environment does not change exploration
   core::Rng master(static_cast<std::uint64_t>(c.run.seed));
@@ -311,6 +318,34 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     recorder.emplace(world, dir / kIoRecordFile, std::move(h));
   }
   envs::Env& env = recorder ? static_cast<envs::Env&>(*recorder) : world;
+  // the hardware is stopped at every end, first and once: deactivated at a normal end,
+  // e-stopped on any other (a fault, a stop now, an exception on its way out)
+  struct HardwareStop {
+    envs::Env& env;
+    bool normal = false;
+    std::string reason = "the run ended by an error";
+    bool done = false;
+    void now() {
+      if (done) return;
+      done = true;
+      try {
+        if (normal) {
+          env.shutdown();
+        } else {
+          env.estop(reason);
+        }
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "\nvrl: error: stopping the hardware at the run's end: %s\n", e.what());
+        if (normal) {
+          try {
+            env.estop(std::string("its deactivation failed: ") + e.what());
+          } catch (const std::exception&) {
+          }
+        }
+      }
+    }
+    ~HardwareStop() { now(); }
+  } hardware_stop{env};
 
   const double dt = env.control_dt_s();
   TraceRecorder trace(static_cast<std::size_t>(c.run.trace_seconds / dt + 0.5), options.control_observer);
@@ -326,9 +361,11 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
                           {"reached", s.reached}, {"init_model", init_record}};
   };
 
-  // with stop_now, the model as the last whole trial left it, for a trial made void
+  // the model as the last whole trial left it, for a trial made void (a stop now, a fault)
   learning::Model before_trial;
   bool voided = false;
+  std::string env_error;  // an exception from the environment, which ends the run
+  std::int64_t late_before = 0;
 
   RunSummary sum;
   int streak = 0;
@@ -341,16 +378,26 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     }
     const int trial = sum.trials + 1;
     trace.begin_trial();
-    if (options.stop_now != nullptr) before_trial = learner.model();
+    before_trial = learner.model();
     learner.begin_trial();
-    auto obs = env.reset(env_rng);
+    // what the environment throws is a fault of the hardware (a lab's driver, a link), not of
+    // the learner: the run ends with the trial void and every file whole
+    const auto env_threw = [&](const char* call, const std::exception& e) {
+      env_error = fmt::format("the {} environment's {}() failed: {}", world.name(), call, e.what());
+    };
+    envs::Observation obs;
+    try {
+      obs = env.reset(env_rng);
+    } catch (const std::exception& e) {
+      env_threw("reset", e);
+    }
     double reward = c.reward.alive;
     int steps = 0;
     bool failed = false;
     bool fault = false;
     bool stop_seen = false;
     const auto trial_start = std::chrono::steady_clock::now();
-    while (steps < c.run.success_steps) {
+    while (env_error.empty() && steps < c.run.success_steps) {
       if (options.stop != nullptr && options.stop->load(std::memory_order_relaxed)) {
         if (options.stop_now != nullptr && options.stop_now->load()) {
           voided = true;
@@ -366,7 +413,13 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       const auto d = learner.decide(to_state(obs), reward, learner_rng);
       if (options.observer != nullptr) options.observer->on_decision(trial, obs, d);
-      const auto r = env.step(d.u_m, env_rng);
+      envs::StepResult r;
+      try {
+        r = env.step(d.u_m, env_rng);
+      } catch (const std::exception& e) {
+        env_threw("step", e);
+        break;
+      }
       steps += r.control_steps;
       obs = r.obs;
       if (r.status == envs::StepStatus::kFailed) {
@@ -382,8 +435,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       reward = c.reward.alive;
     }
-    if (voided) {
-      sum.interrupted = true;
+    if (voided || !env_error.empty()) {
+      if (voided) sum.interrupted = true;
+      if (!env_error.empty()) sum.aborted = env_error;
+      voided = true;
       trace.void_trial();
       if (recorder) recorder->void_trial();
       break;
@@ -397,9 +452,14 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     rec.units_critic = rec.units_actor = learner.model().size();
     rec.success = !failed && !fault;
     rec.fault = fault;
-    trials_csv.append(fmt::format("{},{},{:.2f},{},{},{},{}\n", rec.trial, rec.steps, rec.hold_s,
-                                  rec.units_critic, rec.units_actor, rec.success ? 1 : 0,
-                                  fault ? "fault" : (failed ? "failure" : "success")));
+    const std::int64_t late_now = env.late_periods();
+    rec.late_periods = late_now - late_before;
+    late_before = late_now;
+    std::string row = fmt::format("{},{},{:.2f},{},{},{},{}", rec.trial, rec.steps, rec.hold_s, rec.units_critic,
+                                  rec.units_actor, rec.success ? 1 : 0,
+                                  fault ? "fault" : (failed ? "failure" : "success"));
+    if (paced) row += fmt::format(",{}", rec.late_periods);
+    trials_csv.append(row + "\n");
     if (recorder) recorder->end_trial();
 
     sum.trials = trial;
@@ -410,6 +470,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     streak = rec.success ? streak + 1 : 0;
     faults_in_a_row = fault ? faults_in_a_row + 1 : 0;
     sum.faults += fault ? 1 : 0;
+    sum.late_periods = late_now;
     sum.reached = streak >= c.run.successes_to_stop;
     sum.unit_cap_reached = learner.unit_cap_reached();
     if (sum.unit_cap_reached && !cap_warned) {
@@ -417,7 +478,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
                    c.learner.max_units, trial);
       cap_warned = true;
     }
+    // a safety stop is latched: recovery is explicit (a new run), never the next trial
+    if (const auto why = env.safety_stop(); !why.empty()) sum.aborted = fmt::format("safety stop: {}", why);
     if (options.observer != nullptr) options.observer->on_trial(rec, sum);
+    if (!sum.aborted.empty()) break;
     if (faults_in_a_row >= kMaxFaultsInARow) {
       sum.aborted = fmt::format("{} trials in a row were void: {}", faults_in_a_row, fault_reason(env));
       break;
@@ -427,6 +491,11 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     }
   }
 
+  // the hardware first: deactivated at a normal end, e-stopped otherwise
+  hardware_stop.normal = sum.aborted.empty() && !voided;
+  if (!sum.aborted.empty()) hardware_stop.reason = sum.aborted;
+  if (voided && sum.aborted.empty()) hardware_stop.reason = "the run was stopped now by the user";
+  hardware_stop.now();
   trials_csv.close();
   if (recorder) recorder->close();
   learning::save_model(voided ? before_trial : learner.model(), provenance(sum), (dir / "model.vrlm").string());
@@ -437,6 +506,12 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   for (const auto& [k, v] : options.summary_extra.items()) summary[k] = v;
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   return sum;
+}
+
+RunSummary run_learning(const Config& c, std::shared_ptr<envs::Env> env, const RunOptions& options) {
+  if (!env->needs_watchdog()) return run_learning(c, *env, options);
+  envs::WatchedEnv watched(std::move(env), c.hardware.safety.call_timeout_s, options.stop_now);
+  return run_learning(c, watched, options);
 }
 
 }  // namespace vrl::experiment

@@ -27,6 +27,7 @@ struct TrialRecord {
   int units_actor = 0;
   bool success = false;
   bool fault = false;  ///< void trial: a sensor or the arm became unusable
+  std::int64_t late_periods = 0;  ///< control periods that began late (wall-clock plants)
 };
 
 /// What the run did, as written to summary.json.
@@ -41,7 +42,10 @@ struct RunSummary {
   std::int64_t steps = 0;   ///< control steps over all trials
   double best_hold_s = 0.0;
   int faults = 0;           ///< void trials
-  std::string aborted;      ///< why the run stopped early (e.g. persistent sensor faults)
+  std::int64_t late_periods = 0;  ///< control periods that began late (wall-clock plants)
+  /// Why the run stopped early: persistent sensor faults, a safety stop, an exception from the
+  /// environment. The hardware was e-stopped and the trial in progress is void.
+  std::string aborted;
   double wall_s = 0.0;      ///< the one field that is not reproducible
   /// Also names the hash of c's config.toml ("config_hash"), so that the summary proves which
   /// config it belongs to; "trials" is the number of rows trials.csv must hold.
@@ -120,13 +124,24 @@ void claim_run_dir(const std::string& dir, bool force);
 /// The environment a config names. Throws core::InputError for one that cannot be built.
 std::unique_ptr<envs::Env> make_env(const Config& c);
 
-/// Runs the trials and writes, in out_dir: config.toml (the resolved config), trials.csv
+/// Runs the trials under the safety supervisor (docs/safety.md) and writes, in out_dir: config.toml (the resolved config), trials.csv
 /// (one row per trial, flushed as it ends), model.vrlm (at checkpoints and the end),
 /// trace.csv (the first trace_seconds of the last trial) and summary.json, last, once every
 /// other file is complete; a summary of an earlier run in out_dir is removed before anything
 /// else is written, so a folder with a summary always holds one finished run.
-/// Throws core::InputError if out_dir cannot be written (naming the file; every file written
-/// stays whole: trials.csv keeps its complete rows) or the initial model is bad.
+/// At every end the hardware is stopped first, once: deactivated at a normal end (the stop
+/// rule, the cap, a stop after the trial), e-stopped on a fault (a safety stop, an exception
+/// from the environment, a stop now, a failed write). An exception from the environment or a
+/// safety stop ends the run as aborted (RunSummary::aborted names it) with every file whole:
+/// the trial it cut short is void, the model is the last whole trial's, and a record replays to
+/// there. Throws core::InputError if out_dir cannot be written (naming the file; every file
+/// written stays whole: trials.csv keeps its complete rows) or the initial model is bad.
 RunSummary run_learning(const Config& c, envs::Env& env, const RunOptions& options);
+
+/// The same for an environment the run may own: one that needs_watchdog() (a lab's hardware)
+/// runs on a driver thread under the watchdog (envs::WatchedEnv, safety.call_timeout_s); a hung
+/// call then leaves `env` alive on the given-up thread. Check safety::abandoned_threads()
+/// before the process ends.
+RunSummary run_learning(const Config& c, std::shared_ptr<envs::Env> env, const RunOptions& options);
 
 }  // namespace vrl::experiment

@@ -79,7 +79,7 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c,
     // compared as resolved, so that a setting added since keeps its default on both sides
     if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
     const auto s = RunSummary::from_json(j);
-    if (s.interrupted) return std::nullopt;
+    if (s.interrupted || !s.aborted.empty()) return std::nullopt;
     if (trial_rows(dir / "trials.csv") != s.trials) return std::nullopt;
     const auto model = learning::load_model((dir / "model.vrlm").string());
     const auto& prov = model.header.at("provenance");
@@ -165,7 +165,7 @@ RunnerResult run_local(const std::vector<Chain>& chains_in, const RunnerOptions&
           }
           ran = true;
           RunOptions ro;
-          std::unique_ptr<envs::Env> env = opt.make_env ? opt.make_env(c, ro.summary_extra) : nullptr;
+          std::shared_ptr<envs::Env> env = opt.make_env ? opt.make_env(c, ro.summary_extra) : nullptr;
           if (env == nullptr) env = make_env(c);
           ro.out_dir = dir.string();
           ro.init_model = init;
@@ -178,11 +178,16 @@ RunnerResult run_local(const std::vector<Chain>& chains_in, const RunnerOptions&
                                     ? opt.control_observer_for(chain->name, chain->seed, stage)
                                     : nullptr;
           StageResult result{chain->name, stage, dir.string(), chain->seed,
-                             run_learning(c, *env, ro)};
+                             run_learning(c, std::move(env), ro)};
           init = (dir / "model.vrlm").string();
+          const bool aborted = !result.summary.aborted.empty();
           if (opt.on_stage_end) opt.on_stage_end(result);
-          std::lock_guard<std::mutex> lock(mu);
-          results.push_back(std::move(result));
+          {
+            std::lock_guard<std::mutex> lock(mu);
+            results.push_back(std::move(result));
+          }
+          // an aborted stage's model is no stage's start
+          if (aborted) break;
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mu);

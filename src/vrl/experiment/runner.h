@@ -69,7 +69,7 @@ struct RunnerOptions {
   /// Builds a stage's environment in place of make_env (a lab's hardware plugin), or returns
   /// null for a stage it does not build, which then runs on vrl's own; what it puts in
   /// `summary_extra` goes into the stage's summary.json. Local engine only.
-  std::function<std::unique_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
+  std::function<std::shared_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
   /// A stage has ended (run, or taken from its folder).
   std::function<void(const StageResult&)> on_stage_end;
   /// A line for the user (slurm: the job's id, failed tasks).
@@ -83,7 +83,9 @@ struct RunnerResult {
   std::string engine;
 };
 
-/// Runs every chain. Throws core::InputError when a stage fails (naming its chain and seed;
+/// Runs every chain. A stage that was aborted (RunSummary::aborted: a safety stop, a fault of
+/// the hardware) ends its chain: no later stage starts from its model, and the result lists it
+/// with its reason. Throws core::InputError when a stage fails (naming its chain and seed;
 /// with slurm, every failed task and its log), when stopped (finished stages are kept for
 /// --resume), or for bad options.
 RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& options);

@@ -56,9 +56,15 @@ nlohmann::json make_table1(const std::vector<StageResult>& results, const Config
   for (const auto& c : table1_conditions()) {
     std::vector<double> trials, prior;
     nlohmann::json per_seed = nlohmann::json::array(), reached = nlohmann::json::array(),
-                   pre = nlohmann::json::array();
+                   pre = nlohmann::json::array(), aborted = nlohmann::json::array();
     for (const auto& r : results) {
       if (r.condition != c.name) continue;
+      // an aborted stage ends its chain, and counts in no median
+      if (!r.summary.aborted.empty()) {
+        aborted.push_back({{"seed", r.seed}, {"stage", std::string(to_string(r.stage))}, {"trials", r.summary.trials},
+                           {"reason", r.summary.aborted}});
+        continue;
+      }
       if (r.stage == EnvKind::kReal) {
         trials.push_back(r.summary.trials);
         per_seed.push_back(r.summary.trials);
@@ -75,7 +81,8 @@ nlohmann::json make_table1(const std::vector<StageResult>& results, const Config
                           {"min", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::min_element(trials.begin(), trials.end()))},
                           {"max", trials.empty() ? nlohmann::json(nullptr) : nlohmann::json(*std::max_element(trials.begin(), trials.end()))},
                           {"paper", c.paper_trials},
-                          {"stages", stage_names(c.stages)}};
+                          {"stages", stage_names(c.stages)},
+                          {"aborted", aborted}};
     if (!pre.empty()) {
       row["first_stage_trials"] = pre;
       row["first_stage_median"] = median(prior);
@@ -174,6 +181,10 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     std::string per;
     for (std::size_t i = 0; i < row["trials"].size(); ++i) {
       per += (i ? ", " : "") + std::to_string(row["trials"][i].get<int>()) + (row["reached"][i].get<bool>() ? "" : " (cap)");
+    }
+    for (const auto& a : row["aborted"]) {
+      per += fmt::format("{}seed {} aborted in the {} stage ({})", per.empty() ? "" : ", ", a["seed"].get<int>(),
+                         a["stage"].get<std::string>(), a["reason"].get<std::string>());
     }
     md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
                       row["median"].dump(), row["min"].dump(), row["max"].dump(), row["paper"].dump());

@@ -56,7 +56,7 @@ struct StudyOptions {
   /// Builds a stage's environment in place of make_env (a lab's hardware plugin), or returns
   /// null for a stage it does not build, which then runs on vrl's own; what it puts in
   /// `summary_extra` goes into the stage's summary.json. Local engine only.
-  std::function<std::unique_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
+  std::function<std::shared_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
   /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
   /// or, with resume, when a finished stage has been taken from its folder.
   std::function<void(const StageResult&)> on_stage_end;

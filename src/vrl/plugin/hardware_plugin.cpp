@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "vrl/core/fnv1a.h"
+#include "vrl/safety/supervisor.h"
 
 namespace vrl::plugin {
 
@@ -103,6 +104,88 @@ std::unique_ptr<envs::Env> HardwarePlugin::make_env(const experiment::Config& c)
   if (auto env = make_env_or_null(c)) return env;
   throw core::InputError(fmt::format("hardware plugin '{}' ({}) does not build the {} stage", name_,
                                      path_, experiment::to_string(c.run.env)));
+}
+
+namespace {
+
+// a plugin's environment as vrl runs it: every fault, safety stop and exception names the
+// plugin, and the library stays loaded while the environment lives
+class PluginEnv final : public envs::Env, private envs::ControlObserver {
+ public:
+  PluginEnv(std::shared_ptr<const HardwarePlugin> plugin, std::unique_ptr<envs::Env> inner)
+      : plugin_(std::move(plugin)), inner_(std::move(inner)), prefix_(fmt::format("hardware plugin '{}': ", plugin_->name())) {
+    inner_->set_observer(this);
+  }
+  ~PluginEnv() override { inner_.reset(); }  // before the library
+
+  std::string_view name() const override { return inner_->name(); }
+  envs::Observation reset(core::Rng& rng) override {
+    try {
+      return inner_->reset(rng);
+    } catch (const std::exception& e) {
+      throw core::InputError(prefix_ + e.what());
+    }
+  }
+  envs::StepResult step(double u_m, core::Rng& rng) override {
+    try {
+      return inner_->step(u_m, rng);
+    } catch (const std::exception& e) {
+      throw core::InputError(prefix_ + e.what());
+    }
+  }
+  int control_steps_per_decision() const override { return inner_->control_steps_per_decision(); }
+  double control_dt_s() const override { return inner_->control_dt_s(); }
+  std::string_view fault() const override { return named(inner_->fault()); }
+  void shutdown() override {
+    try {
+      inner_->shutdown();
+    } catch (const std::exception& e) {
+      throw core::InputError(prefix_ + e.what());
+    }
+  }
+  void estop(std::string_view reason) override {
+    try {
+      inner_->estop(reason);
+    } catch (const std::exception& e) {
+      throw core::InputError(prefix_ + e.what());
+    }
+  }
+  std::string_view safety_stop() const override { return named(inner_->safety_stop()); }
+  std::int64_t late_periods() const override { return inner_->late_periods(); }
+  bool paced() const override { return inner_->paced(); }
+  bool needs_watchdog() const override { return inner_->needs_watchdog(); }
+  safety::CallMonitor* call_monitor() override { return inner_->call_monitor(); }
+
+ private:
+  void on_control_step(const envs::ControlSample& s) override {
+    if (observer_ != nullptr) observer_->on_control_step(s);
+  }
+  // only on a fault: the text is built when it is read
+  std::string_view named(std::string_view why) const {
+    if (why.empty()) return why;
+    text_ = prefix_ + std::string(why);
+    return text_;
+  }
+
+  std::shared_ptr<const HardwarePlugin> plugin_;
+  std::unique_ptr<envs::Env> inner_;
+  std::string prefix_;
+  mutable std::string text_;
+};
+
+}  // namespace
+
+std::shared_ptr<envs::Env> shared_env_or_null(std::shared_ptr<const HardwarePlugin> plugin,
+                                              const experiment::Config& c) {
+  auto env = plugin->make_env_or_null(c);
+  if (env == nullptr) return nullptr;
+  // the observer goes to the plugin's environment, which runs the periods
+  return std::make_shared<PluginEnv>(std::move(plugin), std::move(env));
+}
+
+std::shared_ptr<envs::Env> shared_env(std::shared_ptr<const HardwarePlugin> plugin, const experiment::Config& c) {
+  auto env = plugin->make_env(c);
+  return std::make_shared<PluginEnv>(std::move(plugin), std::move(env));
 }
 
 nlohmann::json HardwarePlugin::provenance() const {

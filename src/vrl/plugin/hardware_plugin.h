@@ -72,6 +72,14 @@ class HardwarePlugin {
   std::uintmax_t bytes_ = 0;
 };
 
+/// The environment `plugin` builds for `c.run.env`, holding the library for as long as it lives
+/// (a driver thread the watchdog gave up in the library's code keeps both). Its faults, safety
+/// stops and exceptions name the plugin. Throws as HardwarePlugin::make_env.
+std::shared_ptr<envs::Env> shared_env(std::shared_ptr<const HardwarePlugin> plugin, const experiment::Config& c);
+/// As shared_env, null for a stage the plugin does not build.
+std::shared_ptr<envs::Env> shared_env_or_null(std::shared_ptr<const HardwarePlugin> plugin,
+                                              const experiment::Config& c);
+
 }  // namespace vrl::plugin
 
 #ifndef VRL_PLUGIN_EXPORTED_ABI
