@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <vector>
 
@@ -11,10 +12,37 @@
 #include "vrl/core/build_info.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/provenance.h"
+#include "vrl/safety/supervisor.h"
 
 namespace vrl::cli {
 std::string g_command_line;
 }  // namespace vrl::cli
+
+namespace {
+// the parsed command, its errors reported with the README's exit codes
+int run_command(const std::vector<vrl::cli::Command>& commands) {
+  try {
+    for (const auto& c : commands) {
+      if (!c.app->parsed()) continue;
+      const int rc = c.run();
+      // what the command printed is checked too (stdout on a full disk)
+      if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+        std::fprintf(stderr, "vrl: error: writing the standard output failed\n");
+        return rc == 0 ? 2 : rc;
+      }
+      return rc;
+    }
+  } catch (const vrl::core::InputError& e) {
+    std::fprintf(stderr, "vrl: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    // not one of vrl's checks (a failed system call, no memory): still a message, not an abort
+    std::fprintf(stderr, "vrl: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"vrl: robot task learning by reinforcement learning in virtual space"};
@@ -45,24 +73,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   vrl::cli::install_stop_handlers();
-  try {
-    for (const auto& c : commands) {
-      if (!c.app->parsed()) continue;
-      const int rc = c.run();
-      // what the command printed is checked too (stdout on a full disk)
-      if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
-        std::fprintf(stderr, "vrl: error: writing the standard output failed\n");
-        return rc == 0 ? 2 : rc;
-      }
-      return rc;
-    }
-  } catch (const vrl::core::InputError& e) {
-    std::fprintf(stderr, "vrl: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    // not one of vrl's checks (a failed system call, no memory): still a message, not an abort
-    std::fprintf(stderr, "vrl: error: %s\n", e.what());
-    return 1;
+  const int rc = run_command(commands);
+  // a driver thread given up in a lab's code may still run: the process ends without running
+  // destructors that thread may be using (its hardware was e-stopped when it was given up)
+  if (vrl::safety::abandoned_threads() > 0) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::_Exit(rc);
   }
-  return 0;
+  return rc;
 }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <csignal>
 
+#include <unistd.h>
+
 namespace vrl::cli {
 
 std::atomic<bool> g_stop{false};
@@ -13,8 +15,14 @@ std::atomic<int> g_stop_signal{0};
 
 namespace {
 void on_signal(int sig) {
-  // lock-free atomics only: this runs inside a signal handler
-  if (g_stop.load()) {
+  // lock-free atomics and async-signal-safe calls only: this runs inside a signal handler
+  if (g_stop_now.load()) {
+    // a third signal: the user's last word, when even a stop now does not end the process
+    static const char kMsg[] = "\nvrl: a third signal: ending at once, without waiting for the hardware to stop\n";
+    (void)!write(STDERR_FILENO, kMsg, sizeof kMsg - 1);
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  } else if (g_stop.load()) {
     g_stop_now.store(true);
   } else {
     g_stop_signal.store(sig);

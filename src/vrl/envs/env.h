@@ -108,6 +108,8 @@ class Env {
   /// The monitor of its hardware calls, which the watchdog reads to name a hung call (may be
   /// null: the watchdog then times the whole reset or step).
   virtual safety::CallMonitor* call_monitor() { return nullptr; }
+  /// Whose code runs the hardware, for messages ("hardware plugin 'NAME'"); empty for vrl's own.
+  virtual std::string_view origin() const { return {}; }
 
  protected:
   ControlObserver* observer_ = nullptr;

@@ -52,6 +52,7 @@ struct WatchedEnv::Shared {
 
 WatchedEnv::WatchedEnv(std::shared_ptr<Env> inner, double call_timeout_s, const std::atomic<bool>* stop_now)
     : name_(inner->name()),
+      who_(inner->origin().empty() ? name_ : fmt::format("{} ({})", name_, inner->origin())),
       steps_per_decision_(inner->control_steps_per_decision()),
       control_dt_s_(inner->control_dt_s()),
       paced_(inner->paced()),
@@ -129,11 +130,11 @@ bool WatchedEnv::run(Job job, double u_m, core::Rng& rng) {
       const auto c = sh_->monitor->current();
       if (c.piece >= 0 && now - c.started_s > call_timeout_s_) {
         why = fmt::format("{}: the {}'s {}() call has not returned after {:.1f} s (safety.call_timeout_s = {} s)",
-                          name_, sh_->monitor->piece_name(c.piece), c.what, now - c.started_s, call_timeout_s_);
+                          who_, sh_->monitor->piece_name(c.piece), c.what, now - c.started_s, call_timeout_s_);
       }
     } else if (now - started > whole_s) {
       why = fmt::format("{}: its {}() has not returned after {:.1f} s (safety.call_timeout_s = {} s and {:.1f} s "
-                        "for the decision)", name_, job == Job::kReset ? "reset" : "step", now - started,
+                        "for the decision)", who_, job == Job::kReset ? "reset" : "step", now - started,
                         call_timeout_s_, whole_s - call_timeout_s_);
     }
     if (why.empty() && stop_now_ != nullptr && stop_now_->load()) {
@@ -141,8 +142,8 @@ bool WatchedEnv::run(Job job, double u_m, core::Rng& rng) {
       if (now - stop_seen > kStopGrace_s) {
         const auto c = sh_->monitor != nullptr ? sh_->monitor->current() : safety::CallMonitor::Call{};
         why = c.piece >= 0 ? fmt::format("{}: stopped by the user while the {}'s {}() call had not returned",
-                                         name_, sh_->monitor->piece_name(c.piece), c.what)
-                           : fmt::format("{}: stopped by the user while a call had not returned", name_);
+                                         who_, sh_->monitor->piece_name(c.piece), c.what)
+                           : fmt::format("{}: stopped by the user while a call had not returned", who_);
       }
     }
     if (!why.empty()) {

@@ -58,6 +58,7 @@ class WatchedEnv final : public Env {
 
   std::shared_ptr<Shared> sh_;
   std::string name_;
+  std::string who_;  // the name and whose code runs it, for messages
   int steps_per_decision_;
   double control_dt_s_;
   bool paced_;

@@ -35,6 +35,8 @@ std::string seed_curves(const fs::path& root, const std::string& cond, const std
                         int seeds) {
   std::string plots;
   for (int s = first_seed; s < first_seed + seeds; ++s) {
+    // a stage that never ran (its chain aborted before it) has no curve
+    if (!fs::exists(stage_csv(root, cond, s, stage, "trials.csv"))) continue;
     plots += fmt::format("{}{} every ::1 using 1:3 with lines lw 1.2 lc rgb '{}' title 'seed {}'",
                          plots.empty() ? "" : ", ", gnuplot_quote(stage_csv(root, cond, s, stage, "trials.csv").string()),
                          kSeedColours[(s - first_seed) % kColours], s);
@@ -103,11 +105,19 @@ std::vector<std::string> write_study_figures(const fs::path& root, const std::ve
     const auto& c = conds[i];
     fig8 += fmt::format("set title '{} (paper: {} trials)'\n{}set key top left\n", c.name, c.paper_trials, axes);
     if (i + 1 == conds.size()) fig8 += "set xlabel 'trial on the real task'\n";
-    fig8 += "plot " + seed_curves(root, c.name, "real", first_seed, seeds) + "\n";
+    const auto curves = seed_curves(root, c.name, "real", first_seed, seeds);
+    if (curves.empty()) {
+      // every chain aborted before this stage: the panel says so (gnuplot refuses an empty plot)
+      fig8 += "set label 1 'no run: every chain aborted before this stage' at graph 0.5,0.5 center\n"
+              "set yrange [0:1]\nset xrange [1:2]\nplot 1/0 notitle\nunset label 1\nset yrange [0:*]\nset xrange [1:*]\n";
+      continue;
+    }
+    fig8 += "plot " + curves + "\n";
   }
   fig8 += "unset multiplot";
   script("fig8_real_learning", fig8, 300 * static_cast<int>(conds.size()) + 40);
   const auto trace = [&](const std::string& name, const std::string& title, const fs::path& csv) {
+    if (!fs::exists(csv)) return;  // the stage never ran: no figure of it
     const auto q = gnuplot_quote(csv.string());
     script(name,
            fmt::format("set multiplot layout 2,1 title '{}'\nset grid\nset xrange [0:*]\n"

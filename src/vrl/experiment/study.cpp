@@ -176,6 +176,8 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     csv += fmt::format("{},{},{},{},{}\n", r.condition, r.seed, r.summary.trials, r.summary.reached ? 1 : 0, pre);
   }
   write_file_atomically(root / "table1.csv", csv);
+  // a statistic of no seed (every one aborted) is a dash, not JSON's null
+  const auto cell = [](const nlohmann::json& v) { return v.is_null() ? std::string("—") : v.dump(); };
   std::string md = "| condition | trials on the real task, per seed | median | range | paper |\n|---|---|---|---|---|\n";
   for (const auto& row : table["conditions"]) {
     std::string per;
@@ -186,8 +188,9 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
       per += fmt::format("{}seed {} aborted in the {} stage ({})", per.empty() ? "" : ", ", a["seed"].get<int>(),
                          a["stage"].get<std::string>(), a["reason"].get<std::string>());
     }
-    md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
-                      row["median"].dump(), row["min"].dump(), row["max"].dump(), row["paper"].dump());
+    const std::string range = row["min"].is_null() ? "—" : row["min"].dump() + "–" + row["max"].dump();
+    md += fmt::format("| {} | {} | {} | {} | {} |\n", row["name"].get<std::string>(), per, cell(row["median"]), range,
+                      row["paper"].dump());
   }
   write_file_atomically(root / "table1.md", md);
 

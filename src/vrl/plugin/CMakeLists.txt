@@ -17,3 +17,11 @@ if(VRL_BUILD_TESTS)
   target_compile_definitions(plugin_test PRIVATE VRL_LAB_PLUGIN="$<TARGET_FILE:vrl_lab_plugin>"
     VRL_NOT_A_PLUGIN="$<TARGET_FILE:vrl_not_a_plugin>" VRL_WRONG_ABI_PLUGIN="$<TARGET_FILE:vrl_wrong_abi_plugin>")
 endif()
+
+if(VRL_BUILD_TESTS)
+  # the fault-injection kit's plugin (docs/safety.md): the stand-ins behind an arm, a device and
+  # a tracker that throw, hang, stall, lie or drift on demand (VRL_FAULTS)
+  add_library(vrl_fault_plugin MODULE test/fault_plugin.cpp)
+  target_link_libraries(vrl_fault_plugin PRIVATE vrl::experiment)
+  target_include_directories(vrl_fault_plugin PRIVATE ${PROJECT_SOURCE_DIR}/src)
+endif()

@@ -113,7 +113,7 @@ namespace {
 class PluginEnv final : public envs::Env, private envs::ControlObserver {
  public:
   PluginEnv(std::shared_ptr<const HardwarePlugin> plugin, std::unique_ptr<envs::Env> inner)
-      : plugin_(std::move(plugin)), inner_(std::move(inner)), prefix_(fmt::format("hardware plugin '{}': ", plugin_->name())) {
+      : plugin_(std::move(plugin)), inner_(std::move(inner)), origin_(fmt::format("hardware plugin '{}'", plugin_->name())), prefix_(origin_ + ": ") {
     inner_->set_observer(this);
   }
   ~PluginEnv() override { inner_.reset(); }  // before the library
@@ -135,7 +135,7 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
   }
   int control_steps_per_decision() const override { return inner_->control_steps_per_decision(); }
   double control_dt_s() const override { return inner_->control_dt_s(); }
-  std::string_view fault() const override { return named(inner_->fault()); }
+  std::string_view fault() const override { return named(inner_->fault(), fault_text_); }
   void shutdown() override {
     try {
       inner_->shutdown();
@@ -150,27 +150,30 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
       throw core::InputError(prefix_ + e.what());
     }
   }
-  std::string_view safety_stop() const override { return named(inner_->safety_stop()); }
+  std::string_view safety_stop() const override { return named(inner_->safety_stop(), stop_text_); }
   std::int64_t late_periods() const override { return inner_->late_periods(); }
   bool paced() const override { return inner_->paced(); }
   bool needs_watchdog() const override { return inner_->needs_watchdog(); }
   safety::CallMonitor* call_monitor() override { return inner_->call_monitor(); }
+  std::string_view origin() const override { return origin_; }
 
  private:
   void on_control_step(const envs::ControlSample& s) override {
     if (observer_ != nullptr) observer_->on_control_step(s);
   }
   // only on a fault: the text is built when it is read
-  std::string_view named(std::string_view why) const {
+  std::string_view named(std::string_view why, std::string& text) const {
     if (why.empty()) return why;
-    text_ = prefix_ + std::string(why);
-    return text_;
+    text = prefix_ + std::string(why);
+    return text;
   }
 
   std::shared_ptr<const HardwarePlugin> plugin_;
   std::unique_ptr<envs::Env> inner_;
+  std::string origin_;
   std::string prefix_;
-  mutable std::string text_;
+  mutable std::string fault_text_;
+  mutable std::string stop_text_;
 };
 
 }  // namespace

@@ -82,7 +82,7 @@ bool Supervisor::check_arm(const robot::HandMeasurement& m, double t_s, double x
   if (!m.valid) {
     why = "arm: its measurement of the hand is not valid";
   } else if (!std::isfinite(x) || !std::isfinite(m.hand.xdot_m_s) || !std::isfinite(m.t_s)) {
-    why = fmt::format("arm: its measurement of the hand is not finite (x {} m, velocity {} m/s, time {} s)", x,
+    why = fmt::format("arm: its measurement of the hand is not finite (x {:.4f} m, velocity {:.4f} m/s, time {:.4f} s)", x,
                       m.hand.xdot_m_s, m.t_s);
   } else if (std::abs(x) > p_.workspace_x_m) {
     why = fmt::format("arm: the measured hand at x = {:.4f} m is outside the workspace |x| <= {} m "
