@@ -243,8 +243,11 @@ def case_measure_drift(vrl, plugin, tmp):
 def case_stall(vrl, plugin, tmp):
     # a 0.5 s stall on the wall clock: the arm holds, the trial is void, the late periods are
     # counted; no burst of catch-up set points follows
-    r = Run(vrl, plugin, tmp, "stall", "arm.command:stall=0.5@60", ["learn", "--env", "virtual", "--max-trials", "3"],
-            paced=True).wait()
+    # (bounds that a loaded machine's own lateness does not reach, so that the stall's trial is the
+    # one made void)
+    r = Run(vrl, plugin, tmp, "stall", "arm.command:stall=0.6@5",
+            ["learn", "--env", "virtual", "--max-trials", "3", "--set", "safety.max_overrun_s=0.3", "--set",
+             "safety.max_late_periods=1000"], paced=True).wait()
     r.expect(0)
     s = whole_run(r.out)
     rows = open(os.path.join(r.out, "trials.csv")).read().splitlines()
