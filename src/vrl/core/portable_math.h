@@ -5,6 +5,16 @@
 #include <cstdint>
 #include <limits>
 
+/// Compiles a hot loop for the baseline, AVX2 and AVX-512 and picks one at load time by the CPU
+/// (GCC's and clang's function multiversioning). Safe only for loops of portable arithmetic
+/// (plain adds and multiplies, no contraction, sums in a fixed order): those give the same bits
+/// at every vector width, which scripts/portability-check.sh and the clone test check.
+#if defined(__x86_64__) && !defined(VRL_NO_MULTIVERSION)
+#define VRL_MULTIVERSION __attribute__((target_clones("default", "avx2", "avx512f")))
+#else
+#define VRL_MULTIVERSION
+#endif
+
 namespace vrl::core {
 
 /// e^x, the same bits in every build: baseline x86-64, x86-64-v3 or AVX-512, vectorised or not.

@@ -32,7 +32,7 @@ constexpr std::array<std::string_view, 2> kActorTraceNames = {"noise", "printed"
 constexpr std::array<std::string_view, 2> kFailureValueNames = {"zero", "bootstrap"};
 constexpr std::array<std::string_view, 3> kSigmoidNames = {"tanh", "logistic", "atan"};
 
-double dot(const AlignedVector& w, const double* b, int k) { return core::portable_dot(w.data(), b, k); }
+VRL_MULTIVERSION double dot(const AlignedVector& w, const double* b, int k) { return core::portable_dot(w.data(), b, k); }
 
 }  // namespace
 
@@ -140,7 +140,7 @@ double ActorCritic::apply_rule(double trace, double b, double scale) const {
   return b >= params_.trace_threshold ? scale : params_.lambda * trace + scale * b;
 }
 
-void ActorCritic::accumulate_traces(const double* b, double actor_scale, int begin) {
+VRL_MULTIVERSION void ActorCritic::accumulate_traces(const double* b, double actor_scale, int begin) {
   const int K = model_.size();
   for (int k = begin; k < K; ++k) {
     e_c_[k] = apply_rule(e_c_[k], b[k], 1.0);
@@ -148,7 +148,7 @@ void ActorCritic::accumulate_traces(const double* b, double actor_scale, int beg
   }
 }
 
-void ActorCritic::learn(double delta) {
+VRL_MULTIVERSION void ActorCritic::learn(double delta) {
   const int K = model_.size();
   const double step_c = params_.beta * delta, step_a = params_.alpha * delta;
   double* v = model_.v.data();

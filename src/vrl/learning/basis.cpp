@@ -27,7 +27,7 @@ State GaussianBasis::centre(int k) const {
   return c;
 }
 
-GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
+VRL_MULTIVERSION GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
   const int K = size();
   if (K == 0) return {};
   VRL_CHECK(reinterpret_cast<std::uintptr_t>(b) % 64 == 0);
