@@ -71,6 +71,7 @@ int run_study(const StudyArgs& a) {
     }
     hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
     opt.jobs = 1;
+    opt.hardware_plugin = hardware->provenance();
     opt.make_env = [hardware](const experiment::Config& c, nlohmann::json& extra) {
       auto env = plugin::shared_env_or_null(hardware, c);
       if (env != nullptr) extra["hardware_plugin"] = hardware->provenance();

@@ -281,11 +281,14 @@ def case_study(vrl, plugin, tmp):
             ["study", "table1", "--seeds", "1", "--max-trials", "8"]).wait(600)
     r.expect(3)
     t = json.load(open(os.path.join(r.out, "table1.json")))
-    rows = {row["condition"]: row for row in t["rows"]} if isinstance(t.get("rows"), list) else None
     text = json.dumps(t)
     if '"aborted"' not in text or "injected fault: device.latest threw" not in text:
         fail(f"table1.json does not mark the aborted stage: {text[:600]}")
+    if t.get("hardware_plugin", {}).get("name") != "vrl fault injection":
+        fail(f"table1.json does not name the plugin: {t.get('hardware_plugin')}")
     index = open(os.path.join(r.out, "index.md")).read()
+    if "ran on the hardware plugin 'vrl fault injection'" not in index:
+        fail(f"index.md does not name the plugin: {index}")
     if "aborted in the virtual stage" not in index:
         fail(f"index.md does not say which stage aborted: {index}")
     if "aborted" not in r.stdout + r.stderr:
@@ -296,7 +299,6 @@ def case_study(vrl, plugin, tmp):
         fail("the real stage ran from the aborted virtual stage's model")
     for c in ("real_only", "sim_then_real"):
         whole_run(os.path.join(r.out, "runs", c, "seed1", "real"))
-    del rows
 
 
 def main():

@@ -161,6 +161,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   table["provenance"] = provenance_json(opt.command_line);
   table["engine"] = ran.engine;
+  if (!opt.hardware_plugin.is_null()) table["hardware_plugin"] = opt.hardware_plugin;
   table["time"] = {{"wall_s", study_wall_s}, {"jobs", workers}, {"stage_wall_s_sum", stage_sum_s},
                    {"stages_resumed", resumed}, {"stages", stage_times}};
   write_file_atomically(root / "table1.json", table.dump(2) + "\n");
@@ -224,6 +225,12 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   page += "\n";
   for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
+  if (!opt.hardware_plugin.is_null()) {
+    const auto& h = opt.hardware_plugin;
+    page += fmt::format("The virtual and real stages ran on the hardware plugin '{}' ({}, {} bytes, FNV-1a {}).\n\n",
+                        h.value("name", ""), h.value("path", ""), h.value("bytes", std::int64_t{0}),
+                        h.value("fnv1a64", ""));
+  }
   page += provenance_markdown(table["provenance"], base);
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {

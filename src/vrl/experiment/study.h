@@ -57,6 +57,9 @@ struct StudyOptions {
   /// null for a stage it does not build, which then runs on vrl's own; what it puts in
   /// `summary_extra` goes into the stage's summary.json. Local engine only.
   std::function<std::shared_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
+  /// What ran the hardware (plugin::HardwarePlugin::provenance(): name, path, size, hash), for
+  /// table1.json and index.md; null when vrl's own stand-ins did.
+  nlohmann::json hardware_plugin;
   /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
   /// or, with resume, when a finished stage has been taken from its folder.
   std::function<void(const StageResult&)> on_stage_end;
