@@ -135,26 +135,42 @@ void ActorCritic::begin_trial() {
   noise_prev_ = 0.0;
 }
 
+namespace {
+// eqs. (7), (10): a unit that dominates the state has its trace replaced
+inline double trace_rule(double trace, double b, double scale, double threshold, double lambda) {
+  return b >= threshold ? scale : lambda * trace + scale * b;
+}
+}  // namespace
+
 double ActorCritic::apply_rule(double trace, double b, double scale) const {
-  // eqs. (7), (10): a unit that dominates the state has its trace replaced
-  return b >= params_.trace_threshold ? scale : params_.lambda * trace + scale * b;
+  return trace_rule(trace, b, scale, params_.trace_threshold, params_.lambda);
 }
 
-VRL_MULTIVERSION void ActorCritic::accumulate_traces(const double* b, double actor_scale, int begin) {
-  const int K = model_.size();
+namespace {
+// the per-unit loops, compiled for each instruction set (internal functions: clang's clones of
+// an external one are not reachable from other files)
+VRL_MULTIVERSION void trace_units(double* e_c, double* e_a, const double* b, int begin, int K, double threshold,
+                                  double lambda, double actor_scale) {
   for (int k = begin; k < K; ++k) {
-    e_c_[k] = apply_rule(e_c_[k], b[k], 1.0);
-    e_a_[k] = apply_rule(e_a_[k], b[k], actor_scale);
+    e_c[k] = trace_rule(e_c[k], b[k], 1.0, threshold, lambda);
+    e_a[k] = trace_rule(e_a[k], b[k], actor_scale, threshold, lambda);
   }
 }
 
-VRL_MULTIVERSION void ActorCritic::learn(double delta) {
-  const int K = model_.size();
-  const double step_c = params_.beta * delta, step_a = params_.alpha * delta;
-  double* v = model_.v.data();
-  double* w = model_.w.data();
-  for (int k = 0; k < K; ++k) v[k] += step_c * e_c_[k];
-  for (int k = 0; k < K; ++k) w[k] += step_a * e_a_[k];
+VRL_MULTIVERSION void learn_units(double* v, double* w, const double* e_c, const double* e_a, int K, double step_c,
+                                  double step_a) {
+  for (int k = 0; k < K; ++k) v[k] += step_c * e_c[k];
+  for (int k = 0; k < K; ++k) w[k] += step_a * e_a[k];
+}
+}  // namespace
+
+void ActorCritic::accumulate_traces(const double* b, double actor_scale, int begin) {
+  trace_units(e_c_.data(), e_a_.data(), b, begin, model_.size(), params_.trace_threshold, params_.lambda, actor_scale);
+}
+
+void ActorCritic::learn(double delta) {
+  learn_units(model_.v.data(), model_.w.data(), e_c_.data(), e_a_.data(), model_.size(), params_.beta * delta,
+              params_.alpha * delta);
 }
 
 bool ActorCritic::try_add_unit(const State& centre) {

@@ -27,15 +27,12 @@ State GaussianBasis::centre(int k) const {
   return c;
 }
 
-VRL_MULTIVERSION GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
-  const int K = size();
-  if (K == 0) return {};
-  VRL_CHECK(reinterpret_cast<std::uintptr_t>(b) % 64 == 0);
-  const double* c0 = scaled_[0].data();
-  const double* c1 = scaled_[1].data();
-  const double* c2 = scaled_[2].data();
-  const double* c3 = scaled_[3].data();
-  const double z0 = mu_[0] * s[0], z1 = mu_[1] * s[1], z2 = mu_[2] * s[2], z3 = mu_[3] * s[3];
+namespace {
+// the loops, compiled for each instruction set (an internal function: clang's clones of an
+// external one are not reachable from other files)
+VRL_MULTIVERSION GaussianBasis::Eval evaluate_units(const double* c0, const double* c1, const double* c2,
+                                                    const double* c3, const double z[4], int K, double* b) {
+  const double z0 = z[0], z1 = z[1], z2 = z[2], z3 = z[3];
   // log-activations, then exponentiate relative to the largest one; every sum in a fixed order
   // and an exp of vrl's own, so the bits do not depend on the ISA (core/portable_math.h)
   for (int k = 0; k < K; ++k) {
@@ -59,6 +56,15 @@ VRL_MULTIVERSION GaussianBasis::Eval GaussianBasis::evaluate(const State& s, dou
   for (int k = 0; k < K; ++k) b[k] *= inv;
   const double max_a = core::portable_exp(top);
   return {max_a, max_a * sum};
+}
+}  // namespace
+
+GaussianBasis::Eval GaussianBasis::evaluate(const State& s, double* b) const {
+  const int K = size();
+  if (K == 0) return {};
+  VRL_CHECK(reinterpret_cast<std::uintptr_t>(b) % 64 == 0);
+  const double z[4] = {mu_[0] * s[0], mu_[1] * s[1], mu_[2] * s[2], mu_[3] * s[3]};
+  return evaluate_units(scaled_[0].data(), scaled_[1].data(), scaled_[2].data(), scaled_[3].data(), z, K, b);
 }
 
 }  // namespace vrl::learning
