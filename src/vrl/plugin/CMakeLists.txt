@@ -12,10 +12,15 @@ if(VRL_BUILD_TESTS)
   add_library(vrl_wrong_abi_plugin MODULE test/lab_plugin.cpp)
   target_link_libraries(vrl_wrong_abi_plugin PRIVATE vrl::experiment)
   target_compile_definitions(vrl_wrong_abi_plugin PRIVATE VRL_TEST_WRONG_ABI=1)
+  # the same library compiled as another compiler would have (its own predefined macros differ)
+  add_library(vrl_other_compiler_plugin MODULE test/lab_plugin.cpp)
+  target_link_libraries(vrl_other_compiler_plugin PRIVATE vrl::experiment)
+  target_compile_definitions(vrl_other_compiler_plugin PRIVATE VRL_TEST_OTHER_COMPILER=1)
   vrl_test(plugin_test test/hardware_plugin_test.cpp LIBS vrl::plugin)
-  add_dependencies(plugin_test vrl_lab_plugin vrl_not_a_plugin vrl_wrong_abi_plugin)
+  add_dependencies(plugin_test vrl_lab_plugin vrl_not_a_plugin vrl_wrong_abi_plugin vrl_other_compiler_plugin)
   target_compile_definitions(plugin_test PRIVATE VRL_LAB_PLUGIN="$<TARGET_FILE:vrl_lab_plugin>"
-    VRL_NOT_A_PLUGIN="$<TARGET_FILE:vrl_not_a_plugin>" VRL_WRONG_ABI_PLUGIN="$<TARGET_FILE:vrl_wrong_abi_plugin>")
+    VRL_NOT_A_PLUGIN="$<TARGET_FILE:vrl_not_a_plugin>" VRL_WRONG_ABI_PLUGIN="$<TARGET_FILE:vrl_wrong_abi_plugin>"
+    VRL_OTHER_COMPILER_PLUGIN="$<TARGET_FILE:vrl_other_compiler_plugin>")
 endif()
 
 if(VRL_BUILD_TESTS)

@@ -66,6 +66,8 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
   const auto version = reinterpret_cast<const char* (*)()>(need("vrl_plugin_vrl_version"));
   const auto flags = reinterpret_cast<const char* (*)()>(need("vrl_plugin_build_flags"));
   const auto name = reinterpret_cast<const char* (*)()>(need("vrl_plugin_name"));
+  // ABI 1's plugins have no vrl_plugin_compiled_with: their ABI number refuses them first
+  const auto compiled = abi == kAbi ? reinterpret_cast<const char* (*)()>(need("vrl_plugin_compiled_with")) : nullptr;
   make_ = reinterpret_cast<MakeEnv>(need("vrl_plugin_make_env"));
   // the types that cross the boundary are vrl's: the same ABI, the same build, or nothing
   std::string wrong;
@@ -78,6 +80,10 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
     wrong =
         fmt::format("it was built with '{}', this vrl with '{}'; rebuild it with this vrl's flags",
                     flags(), core::build_flags());
+  } else if (std::strcmp(compiled(), VRL_PLUGIN_COMPILED_WITH) != 0) {
+    // the plugin's own compile, from its own source (its copy of vrl's build flags says nothing of it)
+    wrong = fmt::format("it was compiled with '{}', this vrl with '{}'; rebuild it with this vrl's compiler and flags",
+                        compiled(), VRL_PLUGIN_COMPILED_WITH);
   }
   if (!wrong.empty()) {
     dlclose(handle_);

@@ -36,7 +36,7 @@ namespace vrl::plugin {
 
 /// The version of what a plugin and vrl pass each other: the entry points below and the types
 /// they carry. A plugin of another ABI is refused.
-inline constexpr std::uint32_t kAbi = 1;
+inline constexpr std::uint32_t kAbi = 2;
 
 /// A loaded plugin library. Environments it made must be destroyed before it (their code is in
 /// the library).
@@ -82,6 +82,30 @@ std::shared_ptr<envs::Env> shared_env_or_null(std::shared_ptr<const HardwarePlug
 
 }  // namespace vrl::plugin
 
+// How the file that expands it was compiled, from the compiler's own predefined macros: the
+// compiler and its version, and the settings that change the C++ library's ABI or vrl's
+// arithmetic. VRL_HARDWARE_PLUGIN expands it in the plugin's own source, the loader in vrl's, and
+// the loader refuses a plugin whose text differs: vrl's recorded build flags alone describe vrl,
+// not the plugin.
+#if defined(_GLIBCXX_DEBUG)
+#define VRL_PLUGIN_CXX_DEBUG ", _GLIBCXX_DEBUG"
+#else
+#define VRL_PLUGIN_CXX_DEBUG ""
+#endif
+#if defined(_GLIBCXX_USE_CXX11_ABI) && _GLIBCXX_USE_CXX11_ABI == 0
+#define VRL_PLUGIN_CXX_ABI ", the pre-C++11 std::string ABI"
+#else
+#define VRL_PLUGIN_CXX_ABI ""
+#endif
+#if defined(__FAST_MATH__)
+#define VRL_PLUGIN_FAST_MATH ", -ffast-math"
+#else
+#define VRL_PLUGIN_FAST_MATH ""
+#endif
+#ifndef VRL_PLUGIN_COMPILED_WITH
+#define VRL_PLUGIN_COMPILED_WITH ("compiler " __VERSION__ VRL_PLUGIN_CXX_DEBUG VRL_PLUGIN_CXX_ABI VRL_PLUGIN_FAST_MATH)
+#endif
+
 #ifndef VRL_PLUGIN_EXPORTED_ABI
 /// The ABI a plugin declares: kAbi (a test of the loader defines another before the macro).
 #define VRL_PLUGIN_EXPORTED_ABI ::vrl::plugin::kAbi
@@ -94,6 +118,7 @@ std::shared_ptr<envs::Env> shared_env_or_null(std::shared_ptr<const HardwarePlug
   extern "C" std::uint32_t vrl_plugin_abi() { return VRL_PLUGIN_EXPORTED_ABI; }                        \
   extern "C" const char* vrl_plugin_vrl_version() { return ::vrl::core::version(); }                  \
   extern "C" const char* vrl_plugin_build_flags() { return ::vrl::core::build_flags(); }              \
+  extern "C" const char* vrl_plugin_compiled_with() { return VRL_PLUGIN_COMPILED_WITH; }              \
   extern "C" const char* vrl_plugin_name() { return name; }                                           \
   extern "C" ::vrl::envs::Env* vrl_plugin_make_env(const ::vrl::experiment::Config* c, char* error,   \
                                                    std::size_t error_size) {                          \

@@ -102,6 +102,9 @@ TEST(HardwarePlugin, RefusesEveryLibraryThatMustNotRunNamingTheReason) {
   EXPECT_THAT(refusal(VRL_WRONG_ABI_PLUGIN),
               HasSubstr("it speaks plugin ABI " + std::to_string(kAbi + 1) + ", this vrl speaks " +
                         std::to_string(kAbi)));
+  // the plugin's own compile is compared, not its copy of vrl's recorded flags
+  EXPECT_THAT(refusal(VRL_OTHER_COMPILER_PLUGIN),
+              HasSubstr("it was compiled with 'compiler 0.0 (a test)', this vrl with 'compiler " __VERSION__));
   // a file that is not a shared library at all
   const auto dir = fresh_dir("not-elf");
   std::filesystem::create_directories(dir);

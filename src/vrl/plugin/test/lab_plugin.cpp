@@ -8,6 +8,11 @@
 #define VRL_PLUGIN_EXPORTED_ABI (::vrl::plugin::kAbi + 1)
 #endif
 
+#ifdef VRL_TEST_OTHER_COMPILER
+// the same library as if another compiler had built it
+#define VRL_PLUGIN_COMPILED_WITH "compiler 0.0 (a test)"
+#endif
+
 #include <memory>
 
 #include "vrl/core/check.h"
