@@ -210,6 +210,20 @@ def case_hang_sigterm(vrl, plugin, tmp):
     hang_then_signal(vrl, plugin, tmp, signal.SIGTERM)
 
 
+def case_third_signal(vrl, plugin, tmp):
+    # a hung call whose e-stop hangs too: a third Ctrl-C ends the process at once, saying so
+    r = Run(vrl, plugin, tmp, "third", "arm.command:hang@150,arm.estop:hang",
+            ["learn", "--env", "virtual", "--max-trials", "15", "--set", "safety.call_timeout_s=300"])
+    r.wait_for_line("hang arm.command", 60)
+    for _ in range(3):
+        r.p.send_signal(signal.SIGINT)
+        wait_delivered(r.p.pid, signal.SIGINT, 30)
+    r.wait(10)
+    if r.rc != -signal.SIGINT:
+        fail(f"after a third SIGINT the exit was {r.rc}, not death by SIGINT: {r.stderr}")
+    r.expect(-signal.SIGINT, "a third signal: ending at once")
+
+
 def measurement_fault(vrl, plugin, tmp, name, fault, message):
     r = Run(vrl, plugin, tmp, name, fault, ["learn", "--env", "real", "--max-trials", "15"]).wait()
     r.expect(3, "safety stop: hardware plugin 'vrl fault injection': arm: " + message)
