@@ -43,11 +43,13 @@ int run_learn(const LearnArgs& a) {
   // -1 and 0 mean "not given": the options' checks refuse them as values
   if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
-  const auto config = experiment::load_config(a.config, overrides);
-  // the lab's library, loaded before the environment it builds and unloaded after it
-  // (the environment holds the library: a driver thread given up in its code keeps both)
+  // the lab's library, loaded before the config (it declares the [plugin] settings) and the
+  // environment it builds, and unloaded after it (the environment holds the library: a driver
+  // thread given up in its code keeps both)
   std::shared_ptr<plugin::HardwarePlugin> hardware;
   if (!a.hardware_plugin.empty()) hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
+  const auto config = experiment::load_config(a.config, overrides,
+                                              hardware ? hardware->settings() : std::vector<experiment::PluginSetting>{});
   std::shared_ptr<envs::Env> env;
   if (hardware) {
     env = plugin::shared_env(hardware, config);

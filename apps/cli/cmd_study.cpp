@@ -48,7 +48,18 @@ struct StudyArgs {
 int run_study(const StudyArgs& a) {
   std::vector<std::string> overrides = a.sets;
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
-  const auto base = experiment::load_config(a.config, overrides);
+  // the lab's library first: it declares the [plugin] settings; it outlives every environment it built
+  std::shared_ptr<plugin::HardwarePlugin> hardware;
+  if (!a.hardware_plugin.empty()) {
+    if (a.jobs > 1) {
+      throw core::InputError(fmt::format("--hardware-plugin runs the chains one at a time (one set of hardware): "
+                                         "--jobs {} cannot apply",
+                                         a.jobs));
+    }
+    hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
+  }
+  const auto base = experiment::load_config(a.config, overrides,
+                                            hardware ? hardware->settings() : std::vector<experiment::PluginSetting>{});
   StudyProgress progress(a.seeds * 5, a.quiet);
   experiment::StudyOptions opt;
   opt.out_dir = a.out;
@@ -61,15 +72,8 @@ int run_study(const StudyArgs& a) {
   opt.force = a.force;
   opt.command_line = g_command_line;
   apply_engine_flags(a.engine, opt.engine, opt.slurm);
-  // the lab's library builds the stages it can; it outlives every environment it built
-  std::shared_ptr<plugin::HardwarePlugin> hardware;
-  if (!a.hardware_plugin.empty()) {
-    if (a.jobs > 1) {
-      throw core::InputError(fmt::format("--hardware-plugin runs the chains one at a time (one set of hardware): "
-                                         "--jobs {} cannot apply",
-                                         a.jobs));
-    }
-    hardware = std::make_shared<plugin::HardwarePlugin>(a.hardware_plugin);
+  // the lab's library builds the stages it can
+  if (hardware) {
     opt.jobs = 1;
     opt.hardware_plugin = hardware->provenance();
     opt.make_env = [hardware](const experiment::Config& c, nlohmann::json& extra) {

@@ -315,6 +315,35 @@ def case_study(vrl, plugin, tmp):
         whole_run(os.path.join(r.out, "runs", c, "seed1", "real"))
 
 
+def case_plugin_settings(vrl, plugin, tmp):
+    # a plugin's own settings: declared by it, shown by vrl config, checked, recorded, replayed
+    r = subprocess.run([vrl, "config", "--hardware-plugin", plugin], capture_output=True, text=True, timeout=60)
+    if r.returncode != 0 or "[plugin]\ncommand_delay_ms = 0.0" not in r.stdout \
+            or "#   plugin.command_delay_ms: ms, in [0, 1000]; the arm waits" not in r.stdout:
+        fail(f"vrl config --hardware-plugin (exit {r.returncode}): {r.stdout[-400:]}{r.stderr}")
+    for sets, words in (("plugin.command_delay_ms=5000", "plugin.command_delay_ms must be in [0, 1000] ms (got 5000)"),
+                        ("plugin.bogus=1", "unknown key(s): plugin.bogus")):
+        bad = Run(vrl, plugin, tmp, "bad-" + sets.split("=")[0], "",
+                  ["learn", "--env", "virtual", "--max-trials", "1", "--set", sets]).wait()
+        bad.expect(2, words)
+        if os.path.exists(bad.out):
+            fail(f"a refused setting left {bad.out}")
+    # without the plugin, nothing declares it
+    r = subprocess.run([vrl, "learn", "--max-trials", "1", "--set", "plugin.command_delay_ms=1", "--out",
+                        os.path.join(tmp, "none")], capture_output=True, text=True, timeout=60)
+    if r.returncode != 2 or "unknown key(s): plugin.command_delay_ms" not in r.stderr:
+        fail(f"a plugin setting without a plugin (exit {r.returncode}): {r.stderr}")
+    ok = Run(vrl, plugin, tmp, "delay", "", ["learn", "--env", "virtual", "--max-trials", "2", "--record-io", "--set",
+                                             "plugin.command_delay_ms=1"]).wait()
+    ok.expect(0)
+    if "[plugin]\ncommand_delay_ms = 1.0\n" not in open(os.path.join(ok.out, "config.toml")).read():
+        fail("config.toml does not record the plugin's setting")
+    rep = subprocess.run([vrl, "replay", ok.out, "--out", ok.out + "-replay", "--quiet"], capture_output=True,
+                         text=True, timeout=120)
+    if rep.returncode != 0 or rep.stdout.count("byte for byte the recorded run's") != 3:
+        fail(f"the replay of a run with plugin settings (exit {rep.returncode}): {rep.stdout}{rep.stderr}")
+
+
 def main():
     case, vrl, plugin = sys.argv[1], sys.argv[2], sys.argv[3]
     with tempfile.TemporaryDirectory(prefix=f"vrl_fault_{case}_") as tmp:

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "vrl/core/check.h"
 #include "vrl/core/config.h"
 
@@ -82,32 +84,72 @@ envs::HardwareParams calibrated_hardware() {
 
 namespace {
 
+// a run's own file: every number under [plugin], as recorded
+std::vector<PluginSetting> recorded_plugin_settings(const toml::table& table) {
+  std::vector<PluginSetting> out;
+  if (const auto* t = table["plugin"].as_table()) {
+    for (const auto& [k, v] : *t) {
+      if (v.is_number()) out.push_back({std::string(k.str()), "", 0.0});
+    }
+  }
+  return out;
+}
+
 // the one place a config is read: every key checked, none unknown, every value validated
-Config config_from_table(const toml::table& table, const std::string& source) {
+Config config_from_table(const toml::table& table, const std::string& source, std::vector<PluginSetting> plugin) {
   Config c;
+  c.plugin = std::move(plugin);
   core::TomlReader reader(table, source);
   visit(reader, c);
   reader.reject_unknown_keys();
   validate(c);
+  for (const auto& p : c.plugin) {
+    if (p.value < p.min || p.value > p.max) {
+      throw core::InputError(fmt::format("{}: plugin.{} must be in [{}, {}]{} (got {})", source, p.key, p.min, p.max,
+                                         p.unit.empty() ? "" : " " + p.unit, p.value));
+    }
+  }
   return c;
 }
 
-}  // namespace
-
-Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+toml::table read_with_overrides(const std::string& path, const std::vector<std::string>& overrides,
+                                std::string& source) {
   toml::table table;
-  std::string source = "defaults";
+  source = "defaults";
   if (!path.empty()) {
     table = core::parse_toml_file(path);
     source = path;
   }
   for (const auto& o : overrides) core::apply_override(table, o);
   if (!overrides.empty()) source += " (with --set)";
-  return config_from_table(table, source);
+  return table;
+}
+
+}  // namespace
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides,
+                   const std::vector<PluginSetting>& plugin) {
+  std::string source;
+  const auto table = read_with_overrides(path, overrides, source);
+  return config_from_table(table, source, plugin);
+}
+
+Config load_run_config(const std::string& path) {
+  std::string source;
+  const auto table = read_with_overrides(path, {}, source);
+  return config_from_table(table, source, recorded_plugin_settings(table));
 }
 
 Config config_from_text(const std::string& toml_text, const std::string& source) {
-  return config_from_table(core::parse_toml_text(toml_text, source), source);
+  const auto table = core::parse_toml_text(toml_text, source);
+  return config_from_table(table, source, recorded_plugin_settings(table));
+}
+
+double Config::plugin_value(std::string_view key) const {
+  for (const auto& p : plugin) {
+    if (p.key == key) return p.value;
+  }
+  throw core::InputError(fmt::format("plugin.{}: the hardware plugin declares no such setting", key));
 }
 
 std::string to_toml(const Config& c) {

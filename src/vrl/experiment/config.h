@@ -2,6 +2,7 @@
 // The whole configuration of a run: plain structs with defaults, read and written in one place.
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -84,6 +85,18 @@ struct NetParams {
 /// (envs::HardwareParams{}) are the laggier world of configs/laggy.toml.
 envs::HardwareParams calibrated_hardware();
 
+/// One setting of a hardware plugin's own ([plugin] in the config), as the plugin declares it
+/// (plugin/hardware_plugin.h, VRL_HARDWARE_PLUGIN_SETTINGS). Read back from a run's own
+/// config.toml, where no plugin declares it, only `key` and `value` are known.
+struct PluginSetting {
+  std::string key;  ///< plugin.KEY: lower case letters, digits and '_'
+  std::string unit;
+  double value = 0.0;  ///< the default until the config or --set gives one
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  std::string doc;
+};
+
 struct Config {
   RunParams run;
   RewardParams reward;
@@ -92,6 +105,10 @@ struct Config {
   envs::TimingParams timing;
   envs::HardwareParams hardware = calibrated_hardware();
   NetParams net;
+  /// The hardware plugin's own settings, in the order it declares them; empty without one.
+  std::vector<PluginSetting> plugin;
+  /// The value of plugin.KEY; throws core::InputError when the plugin declared no such setting.
+  double plugin_value(std::string_view key) const;
 };
 
 /// Lists every field once, for reading (C = Config) and for writing (C = const Config).
@@ -183,6 +200,11 @@ void visit(V& v, C& c) {
   v("net.a_max_m_s2", n.a_max_m_s2, "m/s^2");
   v("net.max_overruns", n.max_overruns, "control periods in a row");
   v("net.max_message_bytes", n.max_message_bytes, "bytes");
+  // last, so that a run without a plugin's settings writes the same text as before them
+  for (auto& p : c.plugin) {
+    const std::string key = "plugin." + p.key;
+    v(key, p.value, p.unit);
+  }
 }
 
 /// Throws core::InputError naming the first invalid value.
@@ -190,10 +212,17 @@ void validate(const Config& c);
 
 /// Reads a config: defaults, then the file (if any), then each `key=value` override in order.
 /// Rejects unknown keys, wrong types and out-of-range values with a message naming them.
-Config load_config(const std::string& path, const std::vector<std::string>& overrides);
+/// `plugin`: the settings a hardware plugin declares, which [plugin] (and --set plugin.KEY=...)
+/// may then give, each checked against its range; without it a [plugin] key is unknown.
+Config load_config(const std::string& path, const std::vector<std::string>& overrides,
+                   const std::vector<PluginSetting>& plugin = {});
 
-/// The same for a config's TOML text (a run's config.toml, as a record stores it); `source`
-/// names it in messages.
+/// A run's own config.toml, as vrl wrote it: as load_config, but the [plugin] settings it holds
+/// are taken as recorded (no plugin is loaded to declare them).
+Config load_run_config(const std::string& path);
+
+/// The same for a config's TOML text (a run's config.toml, as a record stores it, its [plugin]
+/// settings as recorded); `source` names it in messages.
 Config config_from_text(const std::string& toml_text, const std::string& source);
 
 /// The config as TOML text, every field written, so a run can be repeated from it.

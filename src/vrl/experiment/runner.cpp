@@ -77,7 +77,7 @@ std::optional<RunSummary> finished_run(const fs::path& dir, const Config& c,
     if (!j.contains("config_hash") || j.at("config_hash").get<std::string>() != config_hash(toml))
       return std::nullopt;
     // compared as resolved, so that a setting added since keeps its default on both sides
-    if (to_toml(load_config((dir / "config.toml").string(), {})) != to_toml(c)) return std::nullopt;
+    if (to_toml(load_run_config((dir / "config.toml").string())) != to_toml(c)) return std::nullopt;
     const auto s = RunSummary::from_json(j);
     if (s.interrupted || !s.aborted.empty()) return std::nullopt;
     if (trial_rows(dir / "trials.csv") != s.trials) return std::nullopt;

@@ -375,7 +375,7 @@ ServoTrace read_servo_trace(const fs::path& run_dir, const ServoFitOptions& o) {
     }
   }
   ServoTrace t;
-  t.config = load_config(config_file.string(), {});
+  t.config = load_run_config(config_file.string());
   if (t.config.run.env == EnvKind::kSim) {
     throw core::InputError(fmt::format(
         "'{}': run.env is \"sim\", the ideal arm, which has no servo to fit; record the arm in "

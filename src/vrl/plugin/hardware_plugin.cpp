@@ -3,7 +3,9 @@
 #include <dlfcn.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +93,38 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
     throw core::InputError(fmt::format("hardware plugin '{}': {}", path, wrong));
   }
   name_ = name();
+  read_settings();
+}
+
+void HardwarePlugin::read_settings() {
+  // optional: a plugin without settings exports none
+  const auto declared = reinterpret_cast<const SettingSpec* (*)(std::size_t*)>(dlsym(handle_, "vrl_plugin_settings"));
+  if (declared == nullptr) return;
+  std::size_t n = 0;
+  const SettingSpec* specs = declared(&n);
+  const auto refuse = [&](const std::string& why) {
+    dlclose(handle_);
+    handle_ = nullptr;
+    throw core::InputError(fmt::format("hardware plugin '{}' ({}): {}", name_, path_, why));
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& d = specs[i];
+    const std::string key = d.key != nullptr ? d.key : "";
+    const bool word = !key.empty() && std::all_of(key.begin(), key.end(), [](char ch) {
+      return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+    });
+    if (!word) refuse(fmt::format("its setting {} has the key '{}': use lower case letters, digits and '_'", i + 1, key));
+    for (const auto& s : settings_) {
+      if (s.key == key) refuse(fmt::format("it declares the setting '{}' twice", key));
+    }
+    if (!std::isfinite(d.default_value) || std::isnan(d.min) || std::isnan(d.max) || d.min > d.default_value ||
+        d.default_value > d.max) {
+      refuse(fmt::format("its setting '{}' has the default {} outside its range [{}, {}]", key, d.default_value, d.min,
+                         d.max));
+    }
+    settings_.push_back({key, d.unit != nullptr ? d.unit : "", d.default_value, d.min, d.max,
+                         d.doc != nullptr ? d.doc : ""});
+  }
 }
 
 HardwarePlugin::~HardwarePlugin() {

@@ -24,6 +24,7 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -38,6 +39,18 @@ namespace vrl::plugin {
 /// they carry. A plugin of another ABI is refused.
 inline constexpr std::uint32_t kAbi = 2;
 
+/// One of a plugin's own settings as it declares them (VRL_HARDWARE_PLUGIN_SETTINGS): read from
+/// the config's [plugin] table as plugin.KEY, checked against [min, max], written to
+/// config.toml and shown by `vrl config --hardware-plugin`.
+struct SettingSpec {
+  const char* key;  ///< lower case letters, digits and '_'
+  const char* unit;
+  double default_value;
+  double min;
+  double max;
+  const char* doc;
+};
+
 /// A loaded plugin library. Environments it made must be destroyed before it (their code is in
 /// the library).
 class HardwarePlugin {
@@ -51,6 +64,9 @@ class HardwarePlugin {
 
   /// The name the plugin gives itself.
   const std::string& name() const { return name_; }
+  /// The settings it declares (none without VRL_HARDWARE_PLUGIN_SETTINGS), their defaults as
+  /// values: pass them to experiment::load_config.
+  const std::vector<experiment::PluginSetting>& settings() const { return settings_; }
   const std::string& path() const { return path_; }
 
   /// The environment the plugin builds for the stage `c.run.env`. Throws core::InputError with
@@ -63,9 +79,12 @@ class HardwarePlugin {
   nlohmann::json provenance() const;
 
  private:
+  // the settings it declares, checked (a bad declaration refuses the plugin)
+  void read_settings();
   using MakeEnv = envs::Env* (*)(const experiment::Config*, char*, std::size_t);
   std::string path_;
   std::string name_;
+  std::vector<experiment::PluginSetting> settings_;
   void* handle_ = nullptr;
   MakeEnv make_ = nullptr;
   std::uint64_t hash_ = 0;
@@ -105,6 +124,17 @@ std::shared_ptr<envs::Env> shared_env_or_null(std::shared_ptr<const HardwarePlug
 #ifndef VRL_PLUGIN_COMPILED_WITH
 #define VRL_PLUGIN_COMPILED_WITH ("compiler " __VERSION__ VRL_PLUGIN_CXX_DEBUG VRL_PLUGIN_CXX_ABI VRL_PLUGIN_FAST_MATH)
 #endif
+
+/// Declares a plugin's own settings, each a vrl::plugin::SettingSpec {key, unit, default, min,
+/// max, doc}; at most once, beside VRL_HARDWARE_PLUGIN. The factory reads them with
+/// `c.plugin_value("KEY")`. For example:
+///   VRL_HARDWARE_PLUGIN_SETTINGS({"servo_delay_ms", "ms", 0.0, 0.0, 50.0, "the drive's added delay"})
+#define VRL_HARDWARE_PLUGIN_SETTINGS(...)                                                             \
+  extern "C" const ::vrl::plugin::SettingSpec* vrl_plugin_settings(std::size_t* count) {             \
+    static const ::vrl::plugin::SettingSpec specs[] = {__VA_ARGS__};                                 \
+    *count = sizeof specs / sizeof specs[0];                                                          \
+    return specs;                                                                                     \
+  }
 
 #ifndef VRL_PLUGIN_EXPORTED_ABI
 /// The ABI a plugin declares: kAbi (a test of the loader defines another before the macro).

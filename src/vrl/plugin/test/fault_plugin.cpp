@@ -151,7 +151,7 @@ const Fault* value_fault(const Fault* f) {
 
 class FaultyArm final : public test_util::ForwardingArm {
  public:
-  using ForwardingArm::ForwardingArm;
+  FaultyArm(robot::Arm& inner, double command_delay_s) : ForwardingArm(inner), command_delay_s_(command_delay_s) {}
   void configure() override {
     faults().log.line("arm configure");
     act(faults().hit("arm.configure"), "arm.configure");
@@ -174,6 +174,7 @@ class FaultyArm final : public test_util::ForwardingArm {
   }
   void command(const robot::SetPoint& sp) override {
     if (faults().fired()) faults().log.line("arm command " + std::to_string(sp.seq));
+    if (command_delay_s_ > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(command_delay_s_));
     const Fault* f = faults().hit("arm.command");
     act(f, "arm.command");
     if (f != nullptr && f->kind == "fault") {
@@ -195,6 +196,9 @@ class FaultyArm final : public test_util::ForwardingArm {
     }
     return m;
   }
+
+ private:
+  double command_delay_s_;
 };
 
 class FaultyDevice final : public devices::InputDevice {
@@ -297,7 +301,9 @@ std::uint64_t seed(const experiment::Config& c) { return static_cast<std::uint64
 
 struct VirtualPieces {
   explicit VirtualPieces(const experiment::Config& c)
-      : sim(c.task, c.timing, c.hardware), arm(sim.arm), device(sim.device), plant(sim.plant, c.timing.physics_dt_s) {}
+      : sim(c.task, c.timing, c.hardware),
+        arm(sim.arm, 1e-3 * c.plugin_value("command_delay_ms")),
+        device(sim.device), plant(sim.plant, c.timing.physics_dt_s) {}
   envs::VirtualStandIns sim;
   FaultyArm arm;
   FaultyDevice device;
@@ -312,7 +318,9 @@ class FaultyVirtual final : private VirtualPieces, public envs::VirtualCompositi
 
 struct RealPieces {
   explicit RealPieces(const experiment::Config& c)
-      : sim(c.task, c.timing, c.hardware), arm(sim.arm), tracker(sim.tracker), plant(sim.plant, c.timing.physics_dt_s) {}
+      : sim(c.task, c.timing, c.hardware),
+        arm(sim.arm, 1e-3 * c.plugin_value("command_delay_ms")),
+        tracker(sim.tracker), plant(sim.plant, c.timing.physics_dt_s) {}
   envs::RealStandIns sim;
   FaultyArm arm;
   FaultyTracker tracker;
@@ -341,3 +349,6 @@ std::unique_ptr<envs::Env> make_faulty_env(const experiment::Config& c) {
 }  // namespace
 
 VRL_HARDWARE_PLUGIN("vrl fault injection", make_faulty_env)
+// a lab's own setting, as a plugin declares one ([plugin] in the config)
+VRL_HARDWARE_PLUGIN_SETTINGS({"command_delay_ms", "ms", 0.0, 0.0, 1000.0,
+                              "the arm waits this long in each command() (a slow drive)"})
