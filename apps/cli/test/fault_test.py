@@ -342,6 +342,9 @@ def case_plugin_settings(vrl, plugin, tmp):
                          text=True, timeout=120)
     if rep.returncode != 0 or rep.stdout.count("byte for byte the recorded run's") != 3:
         fail(f"the replay of a run with plugin settings (exit {rep.returncode}): {rep.stdout}{rep.stderr}")
+    replayed = json.load(open(os.path.join(ok.out + "-replay", "summary.json")))
+    if (replayed["replay"].get("recorded_hardware_plugin") or {}).get("name") != "vrl fault injection":
+        fail(f"the replay's summary.json does not name the recorded plugin: {replayed['replay']}")
 
 
 def main():

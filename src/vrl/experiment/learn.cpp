@@ -308,12 +308,14 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     h.control_dt_s = world.control_dt_s();
     h.control_steps_per_decision = world.control_steps_per_decision();
     const std::string toml = to_toml(c);
-    h.meta = nlohmann::json{{"format", "vrl-io/1"},
-                            {"config_toml", toml},
-                            {"config_hash", config_hash(toml)},
-                            {"init_model", init_record},
-                            {"provenance", provenance_json(options.command_line)}}
-                 .dump();
+    nlohmann::json meta{{"format", "vrl-io/1"},
+                        {"config_toml", toml},
+                        {"config_hash", config_hash(toml)},
+                        {"init_model", init_record},
+                        {"provenance", provenance_json(options.command_line)}};
+    // what ran the hardware, so that a replay's summary names it too
+    if (options.summary_extra.contains("hardware_plugin")) meta["hardware_plugin"] = options.summary_extra["hardware_plugin"];
+    h.meta = meta.dump();
     h.attachment = init_bytes;
     recorder.emplace(world, dir / kIoRecordFile, std::move(h));
   }

@@ -54,7 +54,8 @@ ReplayResult replay_run(const std::filesystem::path& record, RunOptions options,
       {"record", record.string()},
       {"recorded_trials", env.trials()},
       {"torn", env.torn().empty() ? nlohmann::json(nullptr) : nlohmann::json(env.torn())},
-      {"recorded_provenance", meta.value("provenance", nlohmann::json(nullptr))}};
+      {"recorded_provenance", meta.value("provenance", nlohmann::json(nullptr))},
+      {"recorded_hardware_plugin", meta.value("hardware_plugin", nlohmann::json(nullptr))}};
   ReplayResult r;
   r.recorded_trials = env.trials();
   r.torn = env.torn();
