@@ -500,7 +500,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   hardware_stop.now();
   trials_csv.close();
   if (recorder) recorder->close();
-  learning::save_model(voided ? before_trial : learner.model(), provenance(sum), (dir / "model.vrlm").string());
+  const learning::Model& kept = voided ? before_trial : learner.model();
+  // the units of the model as saved: an --init model's when no trial ended (issue 22 item 19)
+  sum.units_critic = sum.units_actor = kept.size();
+  learning::save_model(kept, provenance(sum), (dir / "model.vrlm").string());
   write_file_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   auto summary = sum.to_json(c, init_record);

@@ -149,6 +149,29 @@ TEST(Learn, ContinuesFromAModelAndRecordsWhereItCameFrom) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+// a run from --init stopped before any trial ended reports the units of the model it saved (the
+// initial one), not 0 (issue 22 item 19)
+TEST(Learn, AnEarlyStopReportsTheSavedModelsUnits) {
+  const auto a = fresh_dir("early_a"), b = fresh_dir("early_b");
+  const auto first = run(small(60), a);
+  ASSERT_GT(first.units_critic, 0);
+  std::atomic<bool> stop{true}, now{true};
+  auto c = small(5);
+  auto env = make_env(c);
+  RunOptions o;
+  o.out_dir = b.string();
+  o.init_model = (a / "model.vrlm").string();
+  o.stop = &stop;
+  o.stop_now = &now;
+  const auto s = run_learning(c, *env, o);
+  EXPECT_EQ(s.trials, 0);
+  EXPECT_EQ(s.units_critic, first.units_critic);
+  const auto summary = nlohmann::json::parse(slurp(b / "summary.json"));
+  EXPECT_EQ(summary["units_critic"], first.units_critic);
+  EXPECT_EQ(learning::load_model((b / "model.vrlm").string()).model.size(), first.units_critic);
+  for (const auto& d : {a, b}) fs::remove_all(d);
+}
+
 // summary.json reads back into the summary that wrote it (vrl study --resume relies on it)
 TEST(Learn, SummaryRoundTripsThroughItsJson) {
   RunSummary s;
