@@ -121,6 +121,29 @@ std::string fault_reason(const envs::Env& env) {
   return why.empty() ? std::string("the environment reported a fault") : std::string(why);
 }
 
+// The last line before the learner: a value no sensor of this task can report (not finite, or
+// past any physical pendulum and hand) is a broken sensor or link, never the learner's input.
+// The environments check their own inputs first; this catches what they let through.
+std::string implausible(const envs::Observation& o) {
+  struct Limit {
+    const char* name;
+    double value;
+    double max;
+    const char* unit;
+  };
+  const Limit limits[] = {{"theta", o.theta_rad, 1e3, "rad"},
+                          {"theta_dot", o.theta_dot_rad_s, 1e3, "rad/s"},
+                          {"x", o.x_m, 1e2, "m"},
+                          {"x_dot", o.x_dot_m_s, 1e3, "m/s"}};
+  for (const auto& l : limits) {
+    if (!std::isfinite(l.value) || std::abs(l.value) > l.max) {
+      return fmt::format("an implausible observation, {} = {} {} (plausible: within ±{} {})", l.name, l.value, l.unit,
+                         l.max, l.unit);
+    }
+  }
+  return {};
+}
+
 learning::State to_state(const envs::Observation& o) {
   return {o.theta_rad, o.theta_dot_rad_s, o.x_m, o.x_dot_m_s};
 }
@@ -367,6 +390,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   learning::Model before_trial;
   bool voided = false;
   std::string env_error;  // an exception from the environment, which ends the run
+  std::string bad_observation;  // why the trial's observation was refused
   std::int64_t late_before = 0;
 
   RunSummary sum;
@@ -382,6 +406,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     trace.begin_trial();
     before_trial = learner.model();
     learner.begin_trial();
+    bad_observation.clear();
     // what the environment throws is a fault of the hardware (a lab's driver, a link), not of
     // the learner: the run ends with the trial void and every file whole
     const auto env_threw = [&](const char* call, const std::exception& e) {
@@ -398,8 +423,18 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     bool failed = false;
     bool fault = false;
     bool stop_seen = false;
+    // an observation the learner must not see voids the trial (issue 22 items 6, 9)
+    const auto refuse_observation = [&](const char* when) {
+      const auto why = implausible(obs);
+      if (why.empty()) return false;
+      bad_observation = fmt::format("the {} environment gave {} {}", world.name(), why, when);
+      std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
+      fault = true;
+      return true;
+    };
+    if (env_error.empty()) refuse_observation("at the trial's start");
     const auto trial_start = std::chrono::steady_clock::now();
-    while (env_error.empty() && steps < c.run.success_steps) {
+    while (env_error.empty() && !fault && steps < c.run.success_steps) {
       if (options.stop != nullptr && options.stop->load(std::memory_order_relaxed)) {
         if (options.stop_now != nullptr && options.stop_now->load()) {
           voided = true;
@@ -424,6 +459,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       steps += r.control_steps;
       obs = r.obs;
+      if (refuse_observation(fmt::format("after {} control steps", steps).c_str())) {
+        learner.end_time_limit();
+        break;
+      }
       if (r.status == envs::StepStatus::kFailed) {
         learner.end_failure(c.reward.failure, to_state(obs));
         failed = true;
@@ -485,7 +524,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     if (options.observer != nullptr) options.observer->on_trial(rec, sum);
     if (!sum.aborted.empty()) break;
     if (faults_in_a_row >= kMaxFaultsInARow) {
-      sum.aborted = fmt::format("{} trials in a row were void: {}", faults_in_a_row, fault_reason(env));
+      sum.aborted = fmt::format("{} trials in a row were void: {}", faults_in_a_row,
+                                bad_observation.empty() ? fault_reason(env) : bad_observation);
       break;
     }
     if (c.run.checkpoint_every > 0 && trial % c.run.checkpoint_every == 0) {

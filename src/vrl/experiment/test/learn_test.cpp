@@ -172,6 +172,42 @@ TEST(Learn, AnEarlyStopReportsTheSavedModelsUnits) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+// a world (a peer, a plugin, a record) that reports values no pendulum has: every trial is void,
+// the learner never sees them (no invariant fails), and the run ends naming the value (issue 22
+// items 6 and 9)
+TEST(Learn, AnImplausibleObservationVoidsTheTrialAndNeverReachesTheLearner) {
+  struct Absurd final : envs::Env {
+    std::string_view name() const override { return "absurd"; }
+    envs::Observation reset(core::Rng&) override {
+      steps = 0;
+      return {};
+    }
+    envs::StepResult step(double, core::Rng&) override {
+      envs::StepResult r;
+      r.control_steps = 1;
+      r.obs.theta_dot_rad_s = ++steps >= 3 ? 1e300 : 0.01;
+      return r;
+    }
+    int control_steps_per_decision() const override { return 1; }
+    double control_dt_s() const override { return 0.02; }
+    std::string_view fault() const override { return {}; }
+    int steps = 0;
+  } env;
+  const auto dir = fresh_dir("absurd");
+  RunOptions o;
+  o.out_dir = dir.string();
+  const auto s = run_learning(small(30), env, o);
+  EXPECT_EQ(s.trials, 10);
+  EXPECT_EQ(s.faults, 10);
+  EXPECT_THAT(s.aborted, HasSubstr("10 trials in a row were void: the absurd environment gave an implausible "
+                                   "observation, theta_dot = 1e+300 rad/s (plausible: within ±1000 rad/s) after 3 "
+                                   "control steps"));
+  const auto rows = lines(slurp(dir / "trials.csv"));
+  ASSERT_EQ(rows.size(), 11u);
+  EXPECT_EQ(rows[1], "1,3,0.06,0,0,0,fault");
+  fs::remove_all(dir);
+}
+
 // summary.json reads back into the summary that wrote it (vrl study --resume relies on it)
 TEST(Learn, SummaryRoundTripsThroughItsJson) {
   RunSummary s;
