@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "vrl/core/check.h"
 #include "vrl/core/rng.h"
 
 namespace vrl::safety {
@@ -12,6 +13,14 @@ class CallMonitor;
 }  // namespace vrl::safety
 
 namespace vrl::envs {
+
+/// What an environment throws when its own input is bad and the run cannot be a run (a record
+/// that the learner parts from): unlike a fault of the hardware, which ends the run with its
+/// files whole, experiment::run_learning lets it through to the caller.
+class BadInput : public core::InputError {
+ public:
+  using core::InputError::InputError;
+};
 
 /// What the learner is given: the estimated state, never a simulator's hidden truth.
 struct Observation {

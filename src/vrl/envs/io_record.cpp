@@ -303,7 +303,7 @@ void ReplayEnv::pass_user_stop(const std::atomic<bool>* user_stop,
 
 void ReplayEnv::mismatch(const std::string& what) const {
   const int trial = next_trial_ == 0 ? 0 : trials_[next_trial_ - 1].number;
-  throw core::InputError(fmt::format(
+  throw BadInput(fmt::format(
       "record '{}', trial {}, decision {}: {}; the learner did not do what the recorded one did "
       "(another config, initial model or vrl version than the record's?)",
       path_, trial, decision_, what));

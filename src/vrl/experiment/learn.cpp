@@ -415,6 +415,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     envs::Observation obs;
     try {
       obs = env.reset(env_rng);
+    } catch (const envs::BadInput&) {
+      throw;  // not a fault of the hardware: the run is not a run
     } catch (const std::exception& e) {
       env_threw("reset", e);
     }
@@ -453,6 +455,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       envs::StepResult r;
       try {
         r = env.step(d.u_m, env_rng);
+      } catch (const envs::BadInput&) {
+        throw;
       } catch (const std::exception& e) {
         env_threw("step", e);
         break;

@@ -11,6 +11,7 @@
 #include <vector>
 #include <nlohmann/json.hpp>
 
+#include "vrl/envs/io_record.h"
 #include "vrl/core/check.h"
 #include "vrl/envs/arm_envs.h"
 #include "vrl/learning/model_file.h"
@@ -206,6 +207,28 @@ TEST(Learn, AnImplausibleObservationVoidsTheTrialAndNeverReachesTheLearner) {
   ASSERT_EQ(rows.size(), 11u);
   EXPECT_EQ(rows[1], "1,3,0.06,0,0,0,fault");
   fs::remove_all(dir);
+}
+
+// a learner that parts from its record is bad input, not a fault of the world: the error
+// reaches the caller (vrl replay's exit 2) instead of ending the run as aborted
+TEST(Learn, ALearnerThatPartsFromItsRecordIsAnError) {
+  const auto rec = fresh_dir("part_rec"), rep = fresh_dir("part_rep");
+  auto c = small(3);
+  auto env = make_env(c);
+  RunOptions o;
+  o.out_dir = rec.string();
+  o.record_io = true;
+  run_learning(c, *env, o);
+  envs::ReplayEnv replay(rec / kIoRecordFile);
+  auto other = c;
+  other.learner.gamma = 0.5;  // another learner than the recorded one
+  RunOptions r;
+  r.out_dir = rep.string();
+  r.stop = replay.stop();
+  r.stop_now = replay.stop_now();
+  EXPECT_THAT([&] { run_learning(other, replay, r); },
+              testing::ThrowsMessage<envs::BadInput>(HasSubstr("the learner did not do what the recorded one did")));
+  for (const auto& d : {rec, rep}) fs::remove_all(d);
 }
 
 // summary.json reads back into the summary that wrote it (vrl study --resume relies on it)
