@@ -11,9 +11,9 @@
 #include <vector>
 #include <nlohmann/json.hpp>
 
-#include "vrl/envs/io_record.h"
 #include "vrl/core/check.h"
 #include "vrl/envs/arm_envs.h"
+#include "vrl/envs/io_record.h"
 #include "vrl/learning/model_file.h"
 #include "vrl/test_util/files.h"
 #include "vrl/test_util/forwarding_arm.h"
