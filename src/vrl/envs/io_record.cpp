@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <bit>
+#include <cmath>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -333,8 +334,23 @@ Observation ReplayEnv::reset(core::Rng& /*rng*/) {
   if (tag != 'R' || !r.get_obs(o) || !r.get(wall))
     mismatch("the record has no reset where the learner began its trial");
   at_ = r.at;
+  check_finite(o, "reset");
   raise_stops_at_end();
   return o;
+}
+
+void ReplayEnv::check_finite(const Observation& o, const char* where) const {
+  // a record is input: checksums prove it whole, not sane (issue 22 item 7)
+  const double v[] = {o.theta_rad, o.theta_dot_rad_s, o.x_m, o.x_dot_m_s};
+  const char* names[] = {"theta", "theta_dot", "x", "x_dot"};
+  for (int i = 0; i < 4; ++i) {
+    if (!std::isfinite(v[i])) {
+      const int trial = next_trial_ == 0 ? 0 : trials_[next_trial_ - 1].number;
+      throw BadInput(fmt::format("record '{}', trial {}, decision {}: the recorded {} observation has {} = {}, "
+                                 "which no measurement gives",
+                                 path_, trial, decision_, where, names[i], v[i]));
+    }
+  }
 }
 
 StepResult ReplayEnv::step(double u_m, core::Rng& /*rng*/) {
@@ -360,6 +376,7 @@ StepResult ReplayEnv::step(double u_m, core::Rng& /*rng*/) {
                : status == 1 ? StepStatus::kFailed
                              : StepStatus::kFault;
   out.control_steps = steps;
+  check_finite(out.obs, "step's");
   if (out.status == StepStatus::kFault && !r.get_text(fault_))
     mismatch("the record's fault has no reason");
   at_ = r.at;

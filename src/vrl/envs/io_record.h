@@ -130,6 +130,8 @@ class ReplayEnv final : public Env {
     bool voided = false;
   };
   [[noreturn]] void mismatch(const std::string& what) const;
+  // throws BadInput naming the trial when a recorded observation is not finite
+  void check_finite(const Observation& o, const char* where) const;
   void raise_stops_at_end();
 
   std::string path_;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -206,6 +207,31 @@ TEST_F(IoRecord, DamageIsRefusedWithWhereItIs) {
   EXPECT_THAT(load_error(), HasSubstr("truncated inside the header"));
   fs::remove(path_);
   EXPECT_THAT(load_error(), HasSubstr("cannot open"));
+}
+
+// a record whose checksums hold but whose measurement no sensor gives (NaN, inf) is refused
+// naming the trial, before the learner sees it (issue 22 item 7)
+TEST_F(IoRecord, ANonFiniteRecordedObservationIsRefusedNamingTheTrial) {
+  struct NanAtReset final : Env {
+    std::string_view name() const override { return "sim"; }
+    Observation reset(core::Rng&) override { return {std::nan(""), 0.0, 0.0, 0.0}; }
+    StepResult step(double, core::Rng&) override { return {}; }
+    int control_steps_per_decision() const override { return 5; }
+    double control_dt_s() const override { return 0.02; }
+    std::string_view fault() const override { return {}; }
+  } world;
+  {
+    RecordingEnv rec(world, path_, {"sim", 0.02, 5, "", ""});
+    core::Rng rng(1);
+    rec.reset(rng);
+    rec.end_trial();
+    rec.close();
+  }
+  ReplayEnv replay(path_);
+  core::Rng rng(1);
+  EXPECT_THAT([&] { replay.reset(rng); },
+              testing::ThrowsMessage<BadInput>(HasSubstr("trial 1, decision 0: the recorded reset observation has "
+                                                         "theta = nan, which no measurement gives")));
 }
 
 TEST_F(IoRecord, NeverWritesOverAFile) {
