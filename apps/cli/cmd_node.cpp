@@ -88,10 +88,10 @@ int run_server(const NodeArgs& a, net::pb::Role role) {
   // the process ends: the safe state first
   node->stop("the node is shutting down");
   log.log(
-      fmt::format("exit: {} requests, {} refused, {} frames rejected ({} malformed, {} oversized), "
-                  "{} clients refused",
-                  st.requests, st.refused, st.rejects.total() + st.bad_frames, st.rejects.malformed,
-                  st.rejects.oversized, server.refused_clients()));
+      fmt::format("exit: {} requests, {} refused, {} frames rejected ({} malformed, {} oversized, {} of "
+                  "another version, {} badly framed), {} clients refused",
+                  st.requests, st.refused, st.rejects.total(), st.rejects.malformed,
+                  st.rejects.oversized, st.rejects.version, st.rejects.framing, server.refused_clients()));
   return 0;
 }
 

@@ -71,6 +71,7 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
   // one reply envelope per request type, so that the oneof keeps its storage between requests
   std::array<pb::Envelope, 32> replies;
   std::uint64_t session = 0;
+  std::uint32_t session_protocol = 0;  // the version the open session agreed
   std::uint64_t next_session = static_cast<std::uint64_t>(monotonic_s() * 1e3) << 16;
   std::uint64_t last_seq = 0;
   std::uint64_t seq = 0;
@@ -85,10 +86,30 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
   while (options.quit == nullptr || !options.quit->load()) {
     node.tick(monotonic_s());
     report();
-    if (!server.receive(options.poll_s)) continue;
+    const auto got = server.receive(options.poll_s);
+    if (got == Server::Received::kNothing) continue;
     const double now = monotonic_s();
     const pb::Envelope* req = nullptr;
-    const auto status = decoder.decode(server.data(), server.size(), req);
+    auto status = DecodeStatus::kFraming;
+    std::string why_rejected;
+    if (got == Server::Received::kBadFraming) {
+      // not one Envelope after an optional delimiter: answered like any frame that cannot be read
+      decoder.reject(status);
+      why_rejected = fmt::format(
+          "rejected: framing message ({} frames; a request is one Envelope frame, after an empty delimiter "
+          "frame or alone)",
+          server.frames());
+    } else {
+      status = decoder.decode(server.data(), server.size(), req);
+      if (req != nullptr && session != 0 && req->session() == session && bound_to_session_version(*req) &&
+          req->protocol() != session_protocol) {
+        // a message of the open session speaks the version the session agreed, and no other
+        why_rejected = session_version_mismatch(req->protocol(), session_protocol);
+        req = nullptr;
+        status = DecodeStatus::kVersion;
+        decoder.reject(status);
+      }
+    }
     pb::Envelope& out = replies[req != nullptr ? static_cast<std::size_t>(req->body_case()) % replies.size() : 0];
     // a reply speaks the version of its request (a Welcome: the version agreed), or the nearest
     // one this node speaks (a refused Hello from a newer peer)
@@ -101,10 +122,12 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
     if (req == nullptr) {
       const auto n = decoder.rejects().total();
       if (n <= 10 || n % 1000 == 0) {
-        log.log(fmt::format("rejected a {} message of {} bytes ({} rejected so far)", to_string(status),
-                            server.size(), n));
+        log.log(fmt::format("rejected a {} message of {} bytes ({} rejected so far){}{}", to_string(status),
+                            server.size(), n, why_rejected.empty() ? "" : ": ", why_rejected));
       }
-      if (status == DecodeStatus::kVersion) {
+      if (!why_rejected.empty()) {
+        set_refused(out, why_rejected);
+      } else if (status == DecodeStatus::kVersion) {
         set_refused(out, version_mismatch(decoder.last_protocol(), decoder.last_protocol()));
       } else {
         set_refused(out, fmt::format("rejected: {} message", to_string(status)));
@@ -130,6 +153,7 @@ ServeStats serve(Server& server, NodeLogic& node, EventLog& log, const ServeOpti
         ++stats.refused;
       } else {
         session = ++next_session;
+        session_protocol = v;
         last_seq = req->seq();
         out.set_protocol(v);
         auto* w = out.mutable_welcome();

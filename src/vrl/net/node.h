@@ -66,8 +66,8 @@ struct ServeOptions {
 struct ServeStats {
   std::uint64_t requests = 0;
   std::uint64_t refused = 0;  ///< requests answered with Refused
-  RejectCounts rejects;       ///< frames that failed decoding
-  std::uint64_t bad_frames = 0;
+  RejectCounts rejects;       ///< frames rejected: failed decoding, another version, bad framing
+  std::uint64_t bad_frames = 0;  ///< of those, the badly framed ones (rejects.framing)
 };
 
 /// Runs a node behind `server` until options.quit: the Hello/version handshake, one session

@@ -60,6 +60,7 @@ std::string_view to_string(DecodeStatus s) {
     case DecodeStatus::kVersion: return "version";
     case DecodeStatus::kNoBody: return "no body";
     case DecodeStatus::kBadValue: return "bad value";
+    case DecodeStatus::kFraming: return "framing";
   }
   return "?";
 }
@@ -72,6 +73,7 @@ void RejectCounts::count(DecodeStatus s) {
     case DecodeStatus::kVersion: ++version; break;
     case DecodeStatus::kNoBody: ++no_body; break;
     case DecodeStatus::kBadValue: ++bad_value; break;
+    case DecodeStatus::kFraming: ++framing; break;
   }
 }
 
@@ -244,6 +246,15 @@ std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max, std
   return "protocol version mismatch: the peer speaks versions " + std::to_string(peer_min) + ".." +
          std::to_string(peer_max) + ", this node speaks " + std::to_string(own_min) + ".." +
          std::to_string(kProtocolVersion);
+}
+
+std::string session_version_mismatch(std::uint32_t got, std::uint32_t agreed) {
+  return fmt::format("rejected: version message: protocol version {} in a session that agreed version {}", got,
+                     agreed);
+}
+
+bool bound_to_session_version(const pb::Envelope& e) {
+  return !(e.has_hello() || e.has_stop() || e.has_heartbeat() || e.has_refused());
 }
 
 std::uint32_t negotiate(std::uint32_t peer_min, std::uint32_t peer_max, std::uint32_t own_min) {

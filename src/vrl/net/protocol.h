@@ -34,6 +34,8 @@ enum class DecodeStatus {
   kVersion,      ///< Envelope.protocol is not a version this build speaks
   kNoBody,       ///< no message in the Envelope's body
   kBadValue,     ///< a number is not finite, or a repeated field is inconsistent
+  kFraming,      ///< not one Envelope frame (after an optional empty delimiter); found by the
+                 ///< transport, not by decode()
 };
 
 /// Lower-case name of a status, for logs and counters.
@@ -46,8 +48,9 @@ struct RejectCounts {
   std::uint64_t version = 0;
   std::uint64_t no_body = 0;
   std::uint64_t bad_value = 0;
+  std::uint64_t framing = 0;
   /// All rejected frames.
-  std::uint64_t total() const { return oversized + malformed + version + no_body + bad_value; }
+  std::uint64_t total() const { return oversized + malformed + version + no_body + bad_value + framing; }
   void count(DecodeStatus s);
 };
 
@@ -66,6 +69,9 @@ class Decoder {
   DecodeStatus decode(const void* data, std::size_t size, const pb::Envelope*& out);
 
   const RejectCounts& rejects() const { return rejects_; }
+  /// Counts a frame rejected after decoding or before it (a request of another version than
+  /// its session's, a request of several frames), so that every rejected frame is in rejects().
+  void reject(DecodeStatus s) { rejects_.count(s); }
   std::size_t max_bytes() const { return max_bytes_; }
   /// The Envelope.protocol of the last frame rejected for its version (for the message).
   std::uint32_t last_protocol() const { return last_protocol_; }
@@ -101,6 +107,13 @@ pb::Role role_from_name(std::string_view name);
 /// version this side accepts for the session (a tracker needs kTrackerProtocolVersion).
 std::string version_mismatch(std::uint32_t peer_min, std::uint32_t peer_max,
                              std::uint32_t own_min = kProtocolMinVersion);
+/// The message naming an envelope whose version is not the one its session agreed, the same text
+/// on both sides.
+std::string session_version_mismatch(std::uint32_t got, std::uint32_t agreed);
+/// Whether a message of an open session must carry the session's version: every message but
+/// Hello (read whatever its version, so that it can be answered), Stop and Heartbeat (obeyed
+/// and answered outside any session), and Refused (it may answer a frame that could not be read).
+bool bound_to_session_version(const pb::Envelope& e);
 
 /// Picks the version to speak with a peer speaking [peer_min, peer_max]: the highest in common
 /// with [own_min, kProtocolVersion]; 0 when none.

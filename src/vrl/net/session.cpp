@@ -110,6 +110,7 @@ const pb::Envelope* NodeSession::exchange(pb::Envelope& req, Outcome& outcome, s
       add(now.version, before.version, "of another version");
       add(now.no_body, before.no_body, "without a body");
       add(now.bad_value, before.bad_value, "with a bad value");
+      add(now.framing, before.framing, "badly framed");
       const auto decoded = now.total() - before.total();
       if (k > decoded)
         causes += fmt::format("{}{} replayed (seq not larger than the last)",

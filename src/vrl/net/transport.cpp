@@ -284,28 +284,29 @@ void Server::close() {
   }
 }
 
-bool Server::receive(double timeout_s) {
-  if (poll_in(sock_, to_ms(timeout_s)) <= 0) return false;
-  // [identity][empty][payload] from DEALER/REQ clients; [identity][payload] also accepted
+Server::Received Server::receive(double timeout_s) {
+  if (poll_in(sock_, to_ms(timeout_s)) <= 0) return Received::kNothing;
+  // [identity][empty][payload] from REQ and vrl's DEALER clients; [identity][payload] from a
+  // DEALER sending one frame; anything else is refused, in the shape it came in
   zmq::message_t* slots[3] = {&id_, &mid_, &payload_};
   int parts = 0;
   bool more = true;
   while (more) {
     zmq::message_t& target = parts < 3 ? *slots[parts] : drop_;
-    if (!sock_.recv(target, zmq::recv_flags::none)) return false;
+    if (!sock_.recv(target, zmq::recv_flags::none)) return Received::kNothing;
     more = target.more();
     ++parts;
   }
+  frames_ = parts - 1;
   if (parts == 2) {
     payload_.swap(mid_);
     delimiter_ = false;
-  } else if (parts == 3 && mid_.size() == 0) {
-    delimiter_ = true;
-  } else {
-    ++bad_frames_;
-    return false;
+    return Received::kRequest;
   }
-  return true;
+  delimiter_ = parts >= 2 && mid_.size() == 0;
+  if (parts == 3 && delimiter_) return Received::kRequest;
+  ++bad_frames_;
+  return Received::kBadFraming;
 }
 
 void Server::reply(const pb::Envelope& e) {
@@ -375,22 +376,34 @@ const pb::Envelope* Client::request(pb::Envelope& e, double timeout_s) {
     const int ready = poll_in(sock_, to_ms(left));
     if (ready < 0) continue;  // a signal: the reply may still come, until the deadline
     if (ready == 0) return nullptr;
-    bool got = false;
+    // a reply is one frame, after an empty delimiter or alone (the server's rule, section 2 of
+    // docs/protocol.md); any other shape is rejected and counted like a frame that cannot be read
+    int frames = 0;
+    bool delimiter = false;
     bool more = true;
+    bool received = false;
     while (more) {
-      if (!sock_.recv(msg, zmq::recv_flags::none)) break;
-      more = msg.more();
-      got = msg.size() > 0 || !more;
-      if (got && more) {
-        // extra frames: drain them, the reply is malformed
-        zmq::message_t drop;
-        while (more && sock_.recv(drop, zmq::recv_flags::none)) more = drop.more();
-        got = false;
-      }
+      zmq::message_t& target = frames == 0 || (frames == 1 && delimiter) ? msg : drop_;
+      if (!sock_.recv(target, zmq::recv_flags::none)) break;
+      more = target.more();
+      received = !more;
+      if (frames == 0) delimiter = more && msg.size() == 0;
+      ++frames;
     }
-    if (!got) continue;
+    if (!received) continue;
+    if (frames != (delimiter ? 2 : 1)) {
+      decoder_.reject(DecodeStatus::kFraming);
+      ++rejected_in_request_;
+      continue;
+    }
     const pb::Envelope* r = nullptr;
     if (decoder_.decode(msg.data(), msg.size(), r) != DecodeStatus::kOk) {
+      ++rejected_in_request_;
+      continue;
+    }
+    if (bound_to_session_version(e) && !r->has_refused() && r->protocol() != protocol_) {
+      // within a session every reply speaks the version agreed in Welcome
+      decoder_.reject(DecodeStatus::kVersion);
       ++rejected_in_request_;
       continue;
     }

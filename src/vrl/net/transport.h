@@ -109,16 +109,26 @@ class Server {
   /// The decoder limit the server was built with.
   std::size_t max_bytes() const { return out_.size(); }
 
-  /// Waits up to timeout_s for one request. Returns true with the frame in data()/size();
-  /// frames with a bad routing structure are dropped and counted as malformed.
-  bool receive(double timeout_s);
+  enum class Received {
+    kNothing,     ///< no request within the timeout
+    kRequest,     ///< one Envelope frame, in data()/size()
+    kBadFraming,  ///< a request that is not one Envelope frame (frames() of them); answer it
+  };
+  /// Waits up to timeout_s for one request. A request is one frame, after an empty delimiter
+  /// frame (REQ, or DEALER as vrl's client sends) or alone (a DEALER sending one frame); the reply
+  /// takes the same shape. Anything else (several frames after the delimiter, a non-empty frame
+  /// before the envelope) is kBadFraming, counted in bad_frames(), and must be answered too (a
+  /// Refused), so that no request goes unanswered.
+  Received receive(double timeout_s);
   const void* data() const { return payload_.data(); }
   std::size_t size() const { return payload_.size(); }
+  /// The frames of the last request after the sender's identity (the delimiter included).
+  int frames() const { return frames_; }
 
   /// Answers the request last received.
   void reply(const pb::Envelope& e);
 
-  /// Frames dropped for their routing structure.
+  /// Requests refused for their framing (kBadFraming).
   std::uint64_t bad_frames() const { return bad_frames_; }
   /// Clients refused by CURVE authentication; final once close() returned.
   std::uint64_t refused_clients() const { return auth_ ? auth_->refused() : refused_final_; }
@@ -135,6 +145,7 @@ class Server {
   zmq::message_t payload_;
   zmq::message_t drop_;
   bool delimiter_ = false;
+  int frames_ = 0;
   std::vector<unsigned char> out_;
   std::uint64_t bad_frames_ = 0;
   std::uint64_t refused_final_ = 0;
@@ -182,6 +193,7 @@ class Client {
   zmq::socket_t sock_;
   Decoder decoder_;
   std::vector<unsigned char> out_;
+  zmq::message_t drop_;  // frames of a badly framed reply
   std::uint64_t seq_ = 0;
   std::uint64_t stale_ = 0;
   std::uint64_t last_reply_seq_ = 0;

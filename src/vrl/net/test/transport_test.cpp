@@ -1,7 +1,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <thread>
+#include <vector>
 
 #include "vrl/net/node_thread.h"
 #include "vrl/net/transport.h"
@@ -129,6 +132,155 @@ TEST(Transport, MalformedFramesAreAnsweredAndCounted) {
   dev.quit();
   EXPECT_EQ(dev.stats().rejects.malformed, 1u);
   EXPECT_EQ(dev.stats().rejects.oversized, 1u);
+}
+
+// issue 21 (10): every message of a session speaks the session's version
+TEST(Transport, AMessageOfAnotherVersionThanItsSessionIsRefusedAndCounted) {
+  experiment::NetParams n;
+  NodeThread dev(pb::DEVICE, n);
+  zmq::context_t ctx;
+  Client c(ctx, dev.endpoint(), ClientSecurity{}, 65536);
+  auto h = hello(1, 2);
+  const auto* r = c.request(h, 2.0);
+  ASSERT_NE(r, nullptr);
+  ASSERT_TRUE(r->has_welcome()) << r->DebugString();
+  ASSERT_EQ(r->welcome().protocol(), 2u);
+  const auto session = r->welcome().session();
+  pb::Envelope ts;
+  ts.mutable_trial_start()->set_trial(1);
+  ts.set_session(session);
+  // a version-1 envelope in the version-2 session
+  c.set_protocol(1);
+  r = c.request(ts, 2.0);
+  ASSERT_NE(r, nullptr);
+  ASSERT_TRUE(r->has_refused());
+  EXPECT_EQ(r->refused().reason(),
+            "rejected: version message: protocol version 1 in a session that agreed version 2");
+  EXPECT_EQ(r->reply_to(), 0u);
+  // a Stop is obeyed whatever version it speaks; the session's own version is served
+  c.set_protocol(2);
+  r = c.request(ts, 2.0);
+  ASSERT_NE(r, nullptr);
+  EXPECT_TRUE(r->has_ack()) << r->DebugString();
+  pb::Envelope stop;
+  stop.mutable_stop()->set_from(pb::LEARNER);
+  stop.set_session(session);
+  c.set_protocol(1);
+  r = c.request(stop, 2.0);
+  ASSERT_NE(r, nullptr);
+  EXPECT_TRUE(r->has_ack()) << r->DebugString();
+  dev.quit();
+  EXPECT_EQ(dev.stats().rejects.version, 1u);
+  EXPECT_EQ(dev.stats().rejects.total(), 1u);
+}
+
+TEST(Transport, AReplyOfAnotherVersionThanItsSessionIsRejectedByTheClient) {
+  // a node that welcomes version 2 and then answers in version 1
+  zmq::context_t ctx;
+  zmq::socket_t node(ctx, zmq::socket_type::router);
+  node.set(zmq::sockopt::linger, 0);
+  node.bind("tcp://127.0.0.1:*");
+  const std::string ep = node.get(zmq::sockopt::last_endpoint);
+  std::thread serving([&] {
+    for (int i = 0; i < 2; ++i) {
+      zmq::message_t id, delim, body;
+      if (!node.recv(id) || !node.recv(delim) || !node.recv(body)) return;
+      pb::Envelope req, rep;
+      req.ParseFromArray(body.data(), static_cast<int>(body.size()));
+      rep.set_reply_to(req.seq());
+      rep.set_seq(static_cast<std::uint64_t>(i) + 1);
+      rep.set_protocol(i == 0 ? 2 : 1);
+      if (i == 0) {
+        rep.mutable_welcome()->set_protocol(2);
+      } else {
+        rep.mutable_ack()->set_state("active");
+      }
+      const std::string out = rep.SerializeAsString();
+      node.send(id, zmq::send_flags::sndmore);
+      node.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore);
+      node.send(zmq::buffer(out), zmq::send_flags::none);
+    }
+  });
+  Client c(ctx, ep, ClientSecurity{}, 65536);
+  auto h = hello(1, 2);
+  ASSERT_NE(c.request(h, 2.0), nullptr);
+  c.set_protocol(2);
+  pb::Envelope ts;
+  ts.mutable_trial_start()->set_trial(1);
+  EXPECT_EQ(c.request(ts, 0.5), nullptr);
+  EXPECT_EQ(c.rejects().version, 1u);
+  EXPECT_EQ(c.rejected_in_request(), 1u);
+  serving.join();
+}
+
+// issue 21 (10): a request is one Envelope frame, after an empty delimiter or alone; any other
+// shape is answered with its reason and counted, never dropped in silence
+TEST(Transport, ARequestOfSeveralFramesIsRefusedWithItsReasonAndCounted) {
+  experiment::NetParams n;
+  NodeThread dev(pb::DEVICE, n);
+  zmq::context_t ctx;
+  zmq::socket_t s(ctx, zmq::socket_type::dealer);
+  s.set(zmq::sockopt::linger, 0);
+  s.connect(dev.endpoint());
+  pb::Envelope hb;
+  hb.set_protocol(2);
+  hb.set_seq(1);
+  hb.mutable_heartbeat();
+  const std::string env = hb.SerializeAsString();
+  // the reply to one request: its frames
+  const auto answer = [&] {
+    std::vector<std::string> frames;
+    zmq::pollitem_t item{s.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq::poll(&item, 1, std::chrono::milliseconds(2000)) != 1) return frames;
+    bool more = true;
+    while (more) {
+      zmq::message_t m;
+      if (!s.recv(m)) break;
+      more = m.more();
+      frames.push_back(m.to_string());
+    }
+    return frames;
+  };
+  const auto refusal = [](const std::string& frame) {
+    pb::Envelope e;
+    e.ParseFromString(frame);
+    return e.refused().reason();
+  };
+  // delimiter, envelope and one more frame: refused, with the delimiter
+  s.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore);
+  s.send(zmq::buffer(env), zmq::send_flags::sndmore);
+  s.send(zmq::buffer(env), zmq::send_flags::none);
+  auto f = answer();
+  ASSERT_EQ(f.size(), 2u);
+  EXPECT_EQ(f[0], "");
+  EXPECT_EQ(refusal(f[1]),
+            "rejected: framing message (3 frames; a request is one Envelope frame, after an empty delimiter frame "
+            "or alone)");
+  // a non-empty frame before the envelope: refused, without a delimiter
+  s.send(zmq::buffer(std::string("x")), zmq::send_flags::sndmore);
+  s.send(zmq::buffer(env), zmq::send_flags::none);
+  f = answer();
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_THAT(refusal(f[0]), HasSubstr("rejected: framing message (2 frames;"));
+  // the envelope alone, and after a delimiter: answered, in the shape they came
+  s.send(zmq::buffer(env), zmq::send_flags::none);
+  f = answer();
+  ASSERT_EQ(f.size(), 1u);
+  pb::Envelope e;
+  ASSERT_TRUE(e.ParseFromString(f[0]));
+  EXPECT_TRUE(e.has_ack());
+  hb.set_seq(2);
+  const std::string env2 = hb.SerializeAsString();
+  s.send(zmq::const_buffer(nullptr, 0), zmq::send_flags::sndmore);
+  s.send(zmq::buffer(env2), zmq::send_flags::none);
+  f = answer();
+  ASSERT_EQ(f.size(), 2u);
+  ASSERT_TRUE(e.ParseFromString(f[1]));
+  EXPECT_TRUE(e.has_ack());
+  dev.quit();
+  EXPECT_EQ(dev.stats().rejects.framing, 2u);
+  EXPECT_EQ(dev.stats().bad_frames, 2u);
+  EXPECT_EQ(dev.stats().rejects.total(), 2u);
 }
 
 }  // namespace
