@@ -69,7 +69,18 @@ bool RemoteEnv::open_all(double wait_s) {
   for (auto& l : links_) {
     if (l->up()) continue;
     // the others were told to stop when this one was lost: every session is reopened
-    if (!l->open(deadline, options_.stop)) {
+    bool opened = false;
+    try {
+      opened = l->open(deadline, options_.stop);
+    } catch (const core::InputError& e) {
+      // before the run a refusal is the set-up's (a usage error); a node that comes back and
+      // refuses the run it served is a fault of that node: the run ends as for a lost node
+      if (!ever_open_) throw;
+      fault_ = e.what();
+      if (options_.log) options_.log->log(fault_);
+      return false;
+    }
+    if (!opened) {
       fault_ = fmt::format("the {} node at {} did not answer within {} s", role_name(l->role()), l->endpoint(),
                            wait_s);
       if (options_.log) options_.log->log(fault_);
@@ -130,6 +141,24 @@ bool RemoteEnv::period(std::int64_t index, double t_start_s, double t_end_s, boo
                        double& x_measured_m) {
   // robot: one set point, the hand after the period (and its truth, in simulation)
   const double age = realtime_ && !hold ? std::max(0.0, monotonic_s() - obs_stamp_s_) : 0.0;
+  if (!hold && !obs_valid_) {
+    // realtime: the control thread runs on after a period made the state invalid; no set point
+    // follows from it (lockstep never gets here: the decision ended with that period)
+    if (fault_.empty()) fault_ = "measurement became invalid (sensor stale or dropped out)";
+    pending_fault_ = true;
+    return false;
+  }
+  if (age > c_.net.max_data_age_s) {
+    // the learner refuses first: no set point from stale data (the robot's own check of
+    // data_age_s is the second line)
+    fault_ = fmt::format("{}: {} {:.2f} s old at the set point of period {} (limit {} s, net.max_data_age_s); "
+                         "no set point sent",
+                         tracker_ != nullptr ? "tracker" : "device", tracker_ != nullptr ? "frames are" : "reading is",
+                         age, index, c_.net.max_data_age_s);
+    if (options_.log) options_.log->log("safety: " + fault_);
+    pending_fault_ = true;
+    return false;
+  }
   if (!accept(robot_->set_point(index, t_start_s, x_m, xdot_m_s, hold, age), *robot_)) return false;
   // the robot's reply stays valid through the other links' exchanges (each client decodes its own)
   const auto& rs = robot_->reply();
@@ -218,19 +247,39 @@ envs::Observation RemoteEnv::reset(core::Rng& rng) {
   });
   if (!warmed) return obs_;
   t_s_ = 0.0;
-  if (!obs_valid_ && device_ != nullptr && c_.hardware.hand_accel == envs::HandAccel::kFit &&
-      device_->stream_entries() == 0) {
-    throw core::InputError(fmt::format(
-        "virtual environment: the device at {} sent no readings in DeviceReading.stream_* during the {} s "
-        "warm-up; hardware.hand_accel = \"fit\" needs them (the device's readings of each period, "
-        "docs/protocol.md section 5), or set hardware.hand_accel = \"difference\"",
-        device_->session().endpoint(), c_.hardware.warmup_s));
-  }
   if (!obs_valid_) {
-    throw core::InputError(fmt::format("{} environment: no valid measurement after the {} s warm-up; raise "
-                                       "hardware.warmup_s or the sensor rate",
-                                       name(), c_.hardware.warmup_s));
+    // what the sensor sent and what became of it
+    std::string why;
+    const RemoteClient* sensor = device_ != nullptr ? static_cast<const RemoteClient*>(device_.get()) : tracker_.get();
+    const std::string& refused = sensor->last_refusal();
+    if (device_ != nullptr && c_.hardware.hand_accel == envs::HandAccel::kFit && device_->stream_accepted() == 0) {
+      why = device_->stream_received() == 0
+                ? fmt::format("the device at {} sent no readings in DeviceReading.stream_* during the {} s warm-up "
+                              "of trial {}",
+                              device_->session().endpoint(), c_.hardware.warmup_s, trial_)
+                : fmt::format("the device at {} sent {} readings in DeviceReading.stream_* during the {} s warm-up "
+                              "of trial {}, and none could be taken{}{}",
+                              device_->session().endpoint(), device_->stream_received(), c_.hardware.warmup_s,
+                              trial_, refused.empty() ? " (all invalid)" : "; the last was refused: ", refused);
+      why += "; hardware.hand_accel = \"fit\" needs them (the device's readings of each period, "
+             "docs/protocol.md section 5), or set hardware.hand_accel = \"difference\"";
+    } else {
+      why = fmt::format("no valid measurement after the {} s warm-up of trial {}{}{}; raise hardware.warmup_s or the "
+                        "sensor rate",
+                        c_.hardware.warmup_s, trial_,
+                        refused.empty() ? "" : fmt::format(" (the {}'s last refused: ", device_ != nullptr ? "device" : "tracker"),
+                        refused.empty() ? "" : refused + ")");
+    }
+    why = fmt::format("{} environment: {}", name(), why);
+    // before any trial warmed up this is the set-up's fault (a usage error); once the run is
+    // under way it is the hardware's: the trial is void, and ten in a row end the run
+    if (!ever_warmed_) throw core::InputError(why);
+    fault_ = std::move(why);
+    if (options_.log) options_.log->log("fault: " + fault_);
+    pending_fault_ = true;
+    return obs_;
   }
+  ever_warmed_ = true;
   last_obs_ = obs_;
   last_valid_ = true;
   if (realtime_) start_loop();

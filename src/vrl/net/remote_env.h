@@ -124,6 +124,7 @@ class RemoteEnv final : public envs::Env {
   std::atomic<bool> pending_fault_{false};
   bool gave_up_ = false;
   bool ever_open_ = false;
+  bool ever_warmed_ = false;  // a trial's warm-up gave a valid measurement (the set-up works)
   std::string fault_;
   // realtime: absolute deadlines and the timing of every period
   PeriodClock clock_;

@@ -86,6 +86,7 @@ void RemoteClient::estop_session(core::LifecycleState& life, std::string_view re
 }
 
 void RemoteClient::reject(std::uint64_t& counter, std::string_view what, const std::string& why) {
+  last_refusal_.assign(why);  // for the warm-up's message, when nothing was taken
   const auto k = ++counter;
   if (options_.log != nullptr && (k <= 10 || k % 1000 == 0)) {
     options_.log->log(fmt::format("rejected a {} ({} so far): {}", what, k, why));
@@ -96,6 +97,17 @@ bool RemoteClient::stamp_believed(double source_stamp_s, double& local_s) const 
   local_s = session_.local(source_stamp_s);
   const double now = monotonic_s();
   return local_s <= now + session_.slack_s(now, options_.max_data_age_s);
+}
+
+bool RemoteClient::too_old(double local_s, std::string_view what) {
+  const double age = session_.last_sent_s() - local_s;
+  if (!(age > options_.max_data_age_s)) return false;
+  // stale data voids the period before any set point is computed from it; the robot's own check
+  // of SetPoint.data_age_s is the second line
+  why_ = fmt::format("{}: {} {:.2f} s old when asked for (source_stamp_s; limit {} s, net.max_data_age_s)",
+                     role_name(session_.role()), what, age, options_.max_data_age_s);
+  event_ = "fault: " + why_;
+  return true;
 }
 
 // ---- RemoteArm ----
@@ -193,7 +205,8 @@ void RemoteDevice::estop(std::string_view reason) { estop_session(life_, reason)
 void RemoteDevice::begin_trial() {
   last_stream_seq_ = last_reading_seq_ = 0;
   last_stream_t_s_ = last_reading_t_s_ = 0.0;
-  stream_entries_ = 0;
+  stream_entries_ = stream_received_ = stream_accepted_ = 0;
+  last_refusal_.clear();
   have_period_ = false;
   checked_.Clear();
   stream_truth_t_s_.clear();
@@ -230,6 +243,14 @@ LinkStatus RemoteDevice::exchange(std::int64_t period, double t_end_s,
   // a reading that fails its checks is forwarded as no reading (as a dropout), counted and logged
   checked_ = dr;
   stamp_ok_ = stamp_believed(dr.source_stamp_s(), stamp_local_s_);
+  stream_received_ += static_cast<std::uint64_t>(dr.stream_t_capture_s_size());
+  bool carries_reading = dr.valid();
+  for (int i = 0; i < dr.stream_valid_size() && !carries_reading; ++i) carries_reading = dr.stream_valid(i);
+  if (stamp_ok_ && carries_reading && too_old(stamp_local_s_, "reading is")) {
+    last_refusal_.assign(why_);
+    have_period_ = false;
+    return LinkStatus::kFault;
+  }
   auto& rejected = session_.counters().rejected_readings;
   if (!stamp_ok_) {
     reject(
@@ -250,6 +271,7 @@ LinkStatus RemoteDevice::exchange(std::int64_t period, double t_end_s,
       } else if (dr.stream_valid(i)) {
         last_stream_seq_ = dr.stream_seq(i);
         last_stream_t_s_ = dr.stream_t_capture_s(i);
+        ++stream_accepted_;
       }
     }
     const auto why = check_reading(dr.valid(), dr.reading_seq(), dr.t_capture_s(),
@@ -330,6 +352,7 @@ void RemoteTracker::activate() {
 void RemoteTracker::estop(std::string_view reason) { estop_session(life_, reason); }
 
 void RemoteTracker::begin_trial() {
+  last_refusal_.clear();
   last_frame_seq_ = 0;
   last_frame_t_s_ = 0.0;
   frames_.clear();
@@ -380,6 +403,10 @@ LinkStatus RemoteTracker::exchange(std::int64_t period, double t_end_s,
                        "{} dropped",
                        period, stamp_local_s_ - monotonic_s(), tf.frames_size()));
     return LinkStatus::kOk;
+  }
+  if (tf.frames_size() > 0 && too_old(stamp_local_s_, "frames are")) {
+    last_refusal_.assign(why_);
+    return LinkStatus::kFault;
   }
   for (const auto& f : tf.frames()) {
     // a frame the estimator cannot take (out of order, from the future, NaN while visible) is

@@ -41,7 +41,9 @@ enum class LinkStatus {
 /// What every client needs besides its session.
 struct ClientOptions {
   double resume_timeout_s = 10.0;  ///< configure(): how long to wait for the node to answer Hello
-  double max_data_age_s = 0.1;     ///< sensors: slack for a stamp ahead of this side's clock (s)
+  /// net.max_data_age_s: sensors: slack for a stamp ahead of this side's clock, and the oldest a
+  /// reply's data may be when its request was sent (s)
+  double max_data_age_s = 0.1;
   EventLog* log = nullptr;         ///< rejected readings and frames (may be null)
   const std::atomic<bool>* stop = nullptr;  ///< configure() gives up waiting when it turns true
 };
@@ -61,6 +63,8 @@ class RemoteClient {
   /// For kFault: the line for the event log ("" for none).
   const std::string& event() const { return event_; }
   NodeSession& session() { return session_; }
+  /// The reason the last reading or frame was refused since the trial began ("" for none).
+  const std::string& last_refusal() const { return last_refusal_; }
   /// Period face: TrialStart (trial 1-based; the angle matters to a simulated robot carrying the
   /// pole and to a virtual space, the home to the robot).
   LinkStatus start_trial(std::int64_t trial, double theta0_rad, double home_x_m);
@@ -81,11 +85,16 @@ class RemoteClient {
   void reject(std::uint64_t& counter, std::string_view what, const std::string& why);
   // a stamp from the node, on this side's clock, and whether it is not from the future
   bool stamp_believed(double source_stamp_s, double& local_s) const;
+  // whether data stamped `local_s` (this side's clock) was older than net.max_data_age_s when the
+  // request that fetched it was sent; if so why_ and event_ name the piece ("device: reading is
+  // 5.00 s old ...")
+  bool too_old(double local_s, std::string_view what);
 
   NodeSession& session_;
   ClientOptions options_;
   std::string why_;
   std::string event_;
+  std::string last_refusal_;
   std::int64_t trials_ = 0;
 };
 
@@ -160,8 +169,12 @@ class RemoteDevice final : public devices::InputDevice, public RemoteClient {
   /// Whether the last reply's stamp was believed, and that stamp on this side's clock.
   bool stamp_ok() const { return stamp_ok_; }
   double stamp_local_s() const { return stamp_local_s_; }
-  /// Stream entries received since begin_trial().
+  /// Stream entries received since begin_trial() in replies whose stamp was believed.
   std::uint64_t stream_entries() const { return stream_entries_; }
+  /// Stream entries received since begin_trial(), whatever became of them.
+  std::uint64_t stream_received() const { return stream_received_; }
+  /// Stream entries since begin_trial() that passed every check and carried a reading.
+  std::uint64_t stream_accepted() const { return stream_accepted_; }
 
   /// Interface face: the exchange of a period, faulting the device when it fails.
   void run_period(std::int64_t period, double t_end_s, const pb::RobotState* truth);
@@ -177,6 +190,8 @@ class RemoteDevice final : public devices::InputDevice, public RemoteClient {
   std::uint64_t last_stream_seq_ = 0, last_reading_seq_ = 0;
   double last_stream_t_s_ = 0.0, last_reading_t_s_ = 0.0;
   std::uint64_t stream_entries_ = 0;
+  std::uint64_t stream_received_ = 0;
+  std::uint64_t stream_accepted_ = 0;
 };
 
 /// A tracker node as a devices::MotionTracker. Each control period's exchange asks for the frames

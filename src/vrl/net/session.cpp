@@ -84,6 +84,7 @@ const pb::Envelope* NodeSession::exchange(pb::Envelope& req, Outcome& outcome, s
   ++stats_.requests;
   const auto before = client_->rejects();
   const double t0 = monotonic_s();
+  last_sent_s_ = t0;
   const pb::Envelope* r = client_->request(req, settings_.reply_timeout_s);
   const double t1 = monotonic_s();
   if (r == nullptr) {

@@ -76,6 +76,9 @@ class NodeSession {
   /// down.
   void stop(std::string_view reason, double timeout_s);
 
+  /// When the last exchange()'s request was sent (this side's monotonic clock).
+  double last_sent_s() const { return last_sent_s_; }
+
   /// The node's monotonic stamp on this side's clock.
   double local(double stamp_s) const { return stamp_s - offset_s_; }
   /// How far a node's stamp may lie ahead of this side's clock at `now_s` (the offset's error,
@@ -111,6 +114,7 @@ class NodeSession {
   double offset_s_ = 0.0;
   double best_rtt_s_ = 1e300;
   double best_at_s_ = 0.0;
+  double last_sent_s_ = 0.0;
   LinkStats stats_;
 };
 

@@ -17,6 +17,13 @@
               over HTTP, paced, and the run is the one vrl learn makes
   upstop VRL  Ctrl-C twice on vrl up: the first waits for the learner's trial, the second ends the
               run now, the trial void, exit 130, every file whole (and its record replays the same)
+  stale VRL   issue 21 (7): a device whose stamps are 5 s old, in realtime: the learner refuses
+              first (no set point reaches the robot from the stale data), and vrl up's error
+              names the device
+  streamstop VRL  issue 21 (9): a device that stops sending stream_* from trial 3: the run is
+              aborted (exit 3) with model.vrlm, summary.json and net.json written
+  refused VRL issue 21 (9): a device whose every reading is stamped 5 s in the future: the
+              warm-up error gives the refusal's reason, not "sent no readings"
 """
 import http.client
 import json
@@ -490,6 +497,153 @@ def case_upstop(vrl, tmp):
     if r.returncode != 0 or r.stdout.count("byte for byte the recorded run's") != 3:
         fail(f"the replay of the interrupted run (exit {r.returncode}): {r.stdout}{r.stderr}")
     print(f"two Ctrl-C: exit 130 after {len(rows)} whole trials, the void one left out, replayed the same")
+
+
+class SpoiledDevice:
+    """vrl's own device node behind a proxy that edits each DeviceReading it sends back:
+    spoil(trial, reading) with the trial of the last TrialStart that went through."""
+
+    def __init__(self, vrl, tmp, spoil):
+        import importlib.util
+        import threading
+        import zmq  # python3-zmq
+        # the message module, generated from proto/vrl_net.proto as the example bridge does
+        spec = importlib.util.spec_from_file_location("device_bridge", os.path.join(SRC, "examples",
+                                                                                    "device_bridge.py"))
+        bridge = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bridge)
+        self.pb, self.spoil = bridge.pb, spoil
+        log = os.path.join(tmp, "spoiled-device.out")
+        self.node = subprocess.Popen([vrl, "node", "device", "--port", "0"], stdout=open(log, "w"),
+                                     stderr=subprocess.STDOUT)
+        end, node_ep = time.time() + 30, None
+        while node_ep is None:
+            if time.time() > end or self.node.poll() is not None:
+                fail(f"the device node did not get ready:\n{open(log).read()}")
+            m = re.search(r"vrl-node: ready device (\S+)", open(log).read())
+            if m:
+                node_ep = m.group(1)
+            else:
+                time.sleep(0.02)
+        self.ctx = zmq.Context()
+        self.front = self.ctx.socket(zmq.ROUTER)
+        self.front.setsockopt(zmq.LINGER, 0)
+        self.endpoint = f"tcp://127.0.0.1:{self.front.bind_to_random_port('tcp://127.0.0.1')}"
+        self.back = self.ctx.socket(zmq.DEALER)
+        self.back.setsockopt(zmq.LINGER, 0)
+        self.back.connect(node_ep)
+        self.quit = False
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self):
+        trial = 0
+        while not self.quit:
+            if not self.front.poll(50):
+                continue
+            frames = self.front.recv_multipart()
+            req = self.pb.Envelope()
+            req.ParseFromString(frames[-1])
+            if req.WhichOneof("body") == "trial_start":
+                trial = req.trial_start.trial
+            self.back.send_multipart([b"", frames[-1]])
+            if not self.back.poll(5000):
+                continue  # the learner times out on its own
+            rep = self.pb.Envelope()
+            rep.ParseFromString(self.back.recv_multipart()[-1])
+            if rep.WhichOneof("body") == "device_reading":
+                self.spoil(trial, rep.device_reading)
+            self.front.send_multipart([frames[0], b"", rep.SerializeToString()])
+
+    def close(self):
+        self.quit = True
+        self.thread.join(timeout=10)
+        self.node.send_signal(signal.SIGINT)
+        try:
+            self.node.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.node.kill()
+        self.front.close()
+        self.back.close()
+        self.ctx.term()
+
+
+def up_spoiled(vrl, tmp, name, spoil, *extra):
+    """vrl up over a SpoiledDevice: (exit code, stderr, out folder)."""
+    dev = SpoiledDevice(vrl, tmp, spoil)
+    out = os.path.join(tmp, name)
+    try:
+        p = subprocess.run([vrl, "up", "--env", "virtual", "--seed", "5", "--out", out, "--quiet",
+                            "--external", f"device={dev.endpoint}", *extra],
+                           capture_output=True, text=True, timeout=150)
+    finally:
+        dev.close()
+    return p.returncode, p.stderr, out
+
+
+def whole_files(out):
+    for f in ("model.vrlm", "summary.json", "net.json", "trials.csv"):
+        if not os.path.exists(os.path.join(out, f)):
+            fail(f"{f} is missing from {out}: {sorted(os.listdir(out))}")
+    if read(os.path.join(out, "model.vrlm"))[:8] != b"VRLMODEL":
+        fail("model.vrlm is not a model file")
+    return json.loads(read(os.path.join(out, "summary.json")))
+
+
+def case_stale(vrl, tmp):
+    def old(trial, r):
+        r.source_stamp_s -= 5.0
+    rc, err, out = up_spoiled(vrl, tmp, "stale", old, "--max-trials", "20", "--set", 'net.clock="realtime"',
+                              "--set", "net.max_overruns=1000")
+    if rc != 3:
+        fail(f"vrl up over a device with 5 s old stamps exited {rc}:\n{err}")
+    for want in ("the run was aborted after trial 10: 10 trials in a row were void: device: reading is 5.0",
+                 " s old when asked for (source_stamp_s; limit 0.1 s, net.max_data_age_s)"):
+        if want not in err:
+            fail(f"stderr lacks '{want}':\n{err}")
+    robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
+    if "computed from stale data" in robot_log:
+        fail(f"the robot had to refuse a set point made from the stale data:\n{robot_log}")
+    summary = whole_files(out)
+    if summary["faults"] != 10:
+        fail(f"unexpected summary: {summary}")
+    print(f"stale device data: the learner refused first, the robot refused nothing:\n{err.strip()}")
+
+
+def case_streamstop(vrl, tmp):
+    def silent(trial, r):
+        if trial >= 3:
+            for f in ("stream_t_capture_s", "stream_seq", "stream_x_m", "stream_valid"):
+                r.ClearField(f)
+    rc, err, out = up_spoiled(vrl, tmp, "streamstop", silent, "--max-trials", "30")
+    if rc != 3:
+        fail(f"vrl up over a device that stops its stream at trial 3 exited {rc}:\n{err}")
+    for want in ("the run was aborted after trial 12: 10 trials in a row were void: virtual environment: "
+                 "the device at tcp://127.0.0.1:",
+                 "sent no readings in DeviceReading.stream_* during the 0.1 s warm-up of trial 12"):
+        if want not in err:
+            fail(f"stderr lacks '{want}':\n{err}")
+    summary = whole_files(out)
+    if summary["trials"] != 12 or summary["faults"] != 10 or "warm-up of trial 12" not in summary["aborted"]:
+        fail(f"unexpected summary: {summary}")
+    print(f"the device stopped its stream at trial 3: aborted, files whole:\n{err.strip()}")
+
+
+def case_refused(vrl, tmp):
+    def future(trial, r):
+        r.source_stamp_s += 5.0
+    rc, err, out = up_spoiled(vrl, tmp, "refused", future, "--max-trials", "5")
+    if rc == 0:
+        fail(f"vrl up over a device stamping 5 s ahead exited 0:\n{err}")
+    for want in ("sent 100 readings in DeviceReading.stream_* during the 0.1 s warm-up of trial 1, and none "
+                 "could be taken; the last was refused: the device's reading of period 0 is stamped",
+                 " s in the future (source_stamp_s)"):
+        if want not in err:
+            fail(f"stderr lacks '{want}':\n{err}")
+    if "sent no readings" in err:
+        fail(f"the error says no readings were sent:\n{err}")
+    print(f"readings refused at the warm-up (exit {rc}):\n{err.strip()}")
+
 
 if __name__ == "__main__":
     case, vrl = sys.argv[1], sys.argv[2]

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -287,8 +288,9 @@ TEST(RemoteEnvChecks, AnEmptyStreamUnderTheFitIsNamedAsSuch) {
   core::Rng rng(1);
   EXPECT_THAT([&] { env.reset(rng); },
               ::testing::ThrowsMessage<core::InputError>(
-                  HasSubstr("sent no readings in DeviceReading.stream_* during the 0.1 s warm-up; "
-                            "hardware.hand_accel = \"fit\" needs them")));
+                  HasSubstr("sent no readings in DeviceReading.stream_* during the 0.1 s warm-up of trial ")));
+  EXPECT_THAT([&] { env.reset(rng); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("; hardware.hand_accel = \"fit\" needs them")));
 }
 
 TEST(RemoteEnvChecks, AReplayedReplyIsDroppedAndNamed) {
@@ -338,6 +340,131 @@ TEST(RemoteEnvChecks, RealtimeRecoversFromAStalledDevice) {
     if (r.status == envs::StepStatus::kFailed) break;
   }
   env.stop_all("test done");
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21 (7): the learner refuses stale data before any set point; the robot is the second line
+
+TEST(RemoteEnvChecks, AReadingSecondsOldVoidsTheTrialBeforeAnySetPointIsSent) {
+  for (const std::string clock : {"lockstep", "realtime"}) {
+    SCOPED_TRACE(clock);
+    TamperedSet set(
+        "old_" + clock,
+        [](std::int64_t, pb::Envelope& e) {
+          auto* r = e.mutable_device_reading();
+          r->set_source_stamp_s(r->source_stamp_s() - 5.0);  // a device whose stamps are 5 s old
+        },
+        {"net.clock=\"" + clock + "\"", "net.max_overruns=1000"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    env.reset(rng);
+    const auto r = env.step(0.0, rng);
+    EXPECT_EQ(r.status, envs::StepStatus::kFault);
+    EXPECT_THAT(env.fault(), HasSubstr("device: reading is 5.0"));
+    EXPECT_THAT(env.fault(), HasSubstr(" s old when asked for (source_stamp_s; limit 0.1 s, net.max_data_age_s)"));
+    EXPECT_THAT(set.events(), HasSubstr("fault: device: reading is 5.0"));
+    env.stop_all("test done");
+    // the learner refused first: the robot never saw a set point computed from the stale data
+    EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
+  }
+}
+
+TEST(RemoteEnvChecks, RealtimeSendsNoSetPointFromDataThatAgedPastTheLimit) {
+  // fresh enough when fetched (97 ms), too old (over 100 ms) by the next set point
+  TamperedSet set(
+      "aged",
+      [](std::int64_t, pb::Envelope& e) {
+        auto* r = e.mutable_device_reading();
+        r->set_source_stamp_s(r->source_stamp_s() - 0.097);
+      },
+      {"net.clock=\"realtime\"", "net.max_overruns=1000"});
+  set.robot.log().open((set.dir / "robot.log").string());
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("device: reading is 0.1"));
+  EXPECT_THAT(env.fault(),
+              HasSubstr(" s old at the set point of period 1 (limit 0.1 s, net.max_data_age_s); no set point sent"));
+  EXPECT_THAT(set.events(), HasSubstr("safety: device: reading is 0.1"));
+  env.stop_all("test done");
+  EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21 (9): the warm-up says why no reading was taken; a device that stops later voids trials
+
+TEST(RemoteEnvChecks, TheWarmUpErrorGivesTheReasonTheReadingsWereRefused) {
+  TamperedSet set("refused", [](std::int64_t, pb::Envelope& e) {
+    auto* r = e.mutable_device_reading();
+    r->set_source_stamp_s(r->source_stamp_s() + 5.0);  // every reading from the future
+  });
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  try {
+    env.reset(rng);
+    ADD_FAILURE() << "the warm-up passed";
+  } catch (const core::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_THAT(what, HasSubstr("virtual environment: the device at tcp://127.0.0.1:"));
+    EXPECT_THAT(what, HasSubstr(" sent 100 readings in DeviceReading.stream_* during the 0.1 s warm-up of trial 1, "
+                                "and none could be taken; the last was refused: the device's reading of period 0 "
+                                "is stamped "));
+    EXPECT_THAT(what, HasSubstr(" s in the future (source_stamp_s); hardware.hand_accel = \"fit\" needs them"));
+    EXPECT_THAT(what, Not(HasSubstr("sent no readings")));
+  }
+}
+
+TEST(RemoteEnvChecks, ADeviceThatStopsSendingItsStreamLaterVoidsTheTrialNamingIt) {
+  // from trial 3 on the device answers without stream_* (each trial's warm-up starts at period -4)
+  int trial = 0;
+  TamperedSet set("silent", [&](std::int64_t period, pb::Envelope& e) {
+    if (period == -4) ++trial;
+    if (trial < 3) return;
+    auto* r = e.mutable_device_reading();
+    r->clear_stream_t_capture_s();
+    r->clear_stream_seq();
+    r->clear_stream_x_m();
+    r->clear_stream_valid();
+  });
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  for (int t = 1; t <= 2; ++t) {
+    env.reset(rng);
+    ASSERT_NE(env.step(0.0, rng).status, envs::StepStatus::kFault) << env.fault();
+  }
+  // not a usage error once the run is under way: the trial is void, with the device named
+  ASSERT_NO_THROW(env.reset(rng));
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("virtual environment: the device at tcp://127.0.0.1:"));
+  EXPECT_THAT(env.fault(), HasSubstr(" sent no readings in DeviceReading.stream_* during the 0.1 s warm-up of "
+                                     "trial 3; hardware.hand_accel = \"fit\" needs them"));
+  EXPECT_THAT(set.events(), HasSubstr("fault: virtual environment: the device at"));
+  EXPECT_FALSE(env.gave_up());
+}
+
+TEST(RemoteEnvChecks, AHardwareFaultInEveryTrialAbortsTheRunWithItsFilesWhole) {
+  // the device stops sending stream_* after its first trial: a hardware fault, not a usage error
+  int trial = 0;
+  TamperedSet set("abort", [&](std::int64_t period, pb::Envelope& e) {
+    if (period == -4) ++trial;
+    if (trial < 2) return;
+    auto* r = e.mutable_device_reading();
+    r->clear_stream_t_capture_s();
+    r->clear_stream_seq();
+    r->clear_stream_x_m();
+    r->clear_stream_valid();
+  }, {"run.max_trials=30"});
+  RemoteEnv env(set.c, set.options());
+  experiment::RunOptions opt;
+  opt.out_dir = (set.dir / "run").string();
+  experiment::claim_run_dir(opt.out_dir, false);
+  const auto s = experiment::run_learning(set.c, env, opt);
+  EXPECT_THAT(s.aborted, HasSubstr("10 trials in a row were void: virtual environment: the device at"));
+  EXPECT_THAT(s.aborted, HasSubstr("sent no readings in DeviceReading.stream_*"));
+  EXPECT_TRUE(fs::exists(set.dir / "run" / "summary.json"));
+  EXPECT_THAT(slurp(set.dir / "run" / "summary.json"), HasSubstr("sent no readings in DeviceReading.stream_*"));
 }
 
 // ---------------------------------------------------------------------------------------
