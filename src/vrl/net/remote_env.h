@@ -74,8 +74,18 @@ class RemoteEnv final : public envs::Env {
   std::string_view fault() const override { return fault_; }
   /// True when a lost node did not return within net.resume_timeout_s: the run cannot go on.
   bool gave_up() const { return gave_up_; }
-  /// Sends Stop to every node with an open session.
+  /// Sends Stop to every node with an open session (a session stopped is no longer open, so a
+  /// node is told once).
   void stop_all(const std::string& reason);
+  /// The safety supervisor's ends (envs::Env): the run's normal end and its faults both stop
+  /// every node at once, once, before the environment is destroyed (the robot holds the arm,
+  /// the sensors deactivate); the destructor then sends nothing more. Call them from the thread
+  /// that runs the trials.
+  void shutdown() override { stop_all("the learner finished"); }
+  void estop(std::string_view reason) override { stop_all(std::string(reason)); }
+  /// No driver thread: every call on a link has its own reply timeout (net.reply_timeout_s) and
+  /// a node that does not answer faults its piece, so nothing here can hang.
+  bool needs_watchdog() const override { return false; }
   std::vector<LinkStats> link_stats() const;
   /// Realtime timing so far (empty in lockstep). Read it after stop_all().
   const TimingLog& timing() const { return timing_; }

@@ -468,6 +468,60 @@ TEST(RemoteEnvChecks, AHardwareFaultInEveryTrialAbortsTheRunWithItsFilesWhole) {
 }
 
 // ---------------------------------------------------------------------------------------
+// issue 21: the run's end stops every node, once, through the supervisor's ends (shutdown at a
+// normal end, estop with the reason otherwise), before the environment is destroyed
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
+  return n;
+}
+
+TEST(RemoteEnvChecks, TheRunsEndStopsEveryNodeOnceBeforeTheEnvironmentIsDestroyed) {
+  {
+    // a normal end: the nodes are told "the learner finished" by run_learning's shutdown()
+    TamperedSet set("end_normal", [](std::int64_t, pb::Envelope&) {}, {"run.max_trials=2"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    RemoteEnv env(set.c, set.options());
+    EXPECT_FALSE(env.needs_watchdog());  // its links time out on their own
+    experiment::RunOptions opt;
+    opt.out_dir = (set.dir / "run").string();
+    experiment::claim_run_dir(opt.out_dir, false);
+    const auto s = experiment::run_learning(set.c, env, opt);
+    ASSERT_TRUE(s.aborted.empty()) << s.aborted;
+    // the environment is still alive: the stop came from the run's end, not from a destructor
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested: the learner finished"), 1u)
+        << slurp(set.dir / "robot.log");
+    env.stop_all("again");  // a node is told once
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested:"), 1u);
+  }
+  {
+    // an aborted run: the nodes are e-stopped with the run's reason
+    int trial = 0;
+    TamperedSet set("end_abort", [&](std::int64_t period, pb::Envelope& e) {
+      if (period == -4) ++trial;
+      if (trial < 2) return;
+      e.mutable_device_reading()->set_error("the test's device fault");
+    }, {"run.max_trials=30"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    std::string robot_log;
+    {
+      RemoteEnv env(set.c, set.options());
+      experiment::RunOptions opt;
+      opt.out_dir = (set.dir / "run").string();
+      experiment::claim_run_dir(opt.out_dir, false);
+      const auto s = experiment::run_learning(set.c, env, opt);
+      ASSERT_THAT(s.aborted, HasSubstr("10 trials in a row were void"));
+      robot_log = slurp(set.dir / "robot.log");
+    }
+    EXPECT_EQ(count_of(robot_log, "stop requested: 10 trials in a row were void: "), 1u) << robot_log;
+    EXPECT_THAT(robot_log, Not(HasSubstr("stop requested: the learner finished")));
+    // and the destructor told nobody again
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested:"), count_of(robot_log, "stop requested:"));
+  }
+}
+
+// ---------------------------------------------------------------------------------------
 // item: refused CURVE keys go to the event log, throttled
 
 TEST(Transport, RefusedKeysGoToTheEventLogThrottled) {
