@@ -33,6 +33,8 @@ if(VRL_BUILD_TESTS)
   foreach(_case embedded networked crash damage)
     add_test(NAME cli.replay.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/replay_test.sh ${_case} $<TARGET_FILE:vrl>)
   endforeach()
+  # the paths docs/hardware.md and docs/protocol.md give a lab hold in this tree (issue 21, item 10)
+  add_test(NAME cli.docs_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/docs_paths.sh ${PROJECT_SOURCE_DIR})
   # a lab's hardware plugin, and one that is not there
   add_test(NAME cli.hardware_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/plugin_test.sh $<TARGET_FILE:vrl> $<TARGET_FILE:vrl_lab_plugin>)
   set_tests_properties(cli.hardware_plugin PROPERTIES TIMEOUT 300)

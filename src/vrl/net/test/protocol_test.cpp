@@ -152,6 +152,71 @@ TEST(Protocol, InvalidReadingsMayCarryNaN) {
   EXPECT_EQ(d.decode(w2.data(), w2.size(), out), DecodeStatus::kBadValue);
 }
 
+// issue 21 (10): docs/protocol.md section 5, "Which numbers may be NaN": exactly the numbers
+// that carry nothing may be NaN; a NaN anywhere else rejects the message whole
+TEST(Protocol, OnlyTheNumbersThatCarryNothingMayBeNaN) {
+  const double nan = std::nan("");
+  const auto status = [](const pb::Envelope& e) {
+    const std::string w = wire(e);
+    Decoder d;
+    const pb::Envelope* out = nullptr;
+    return d.decode(w.data(), w.size(), out);
+  };
+  pb::Envelope e;
+  e.set_protocol(kProtocolVersion);
+  auto* r = e.mutable_device_reading();
+  r->set_source_stamp_s(1.0);
+  // an invalid reading: its position and capture time
+  r->set_valid(false);
+  r->set_x_m(nan);
+  r->set_y_m(nan);
+  r->set_z_m(nan);
+  r->set_t_capture_s(nan);
+  // a stream entry without a reading: its position and capture time
+  r->add_stream_t_capture_s(nan);
+  r->add_stream_seq(0);
+  r->add_stream_x_m(nan);
+  r->add_stream_valid(false);
+  EXPECT_EQ(status(e), DecodeStatus::kOk);
+  // the same numbers where they carry a reading
+  auto valid = e;
+  valid.mutable_device_reading()->set_valid(true);
+  EXPECT_EQ(status(valid), DecodeStatus::kBadValue);
+  auto entry = e;
+  entry.mutable_device_reading()->set_stream_valid(0, true);
+  EXPECT_EQ(status(entry), DecodeStatus::kBadValue);
+  // the stamp always carries something
+  auto stamp = e;
+  stamp.mutable_device_reading()->set_source_stamp_s(nan);
+  EXPECT_EQ(status(stamp), DecodeStatus::kBadValue);
+  auto envelope_stamp = e;
+  envelope_stamp.set_stamp_s(nan);
+  EXPECT_EQ(status(envelope_stamp), DecodeStatus::kBadValue);
+  // the virtual space's state, valid or not, and the request's times and truth
+  pb::Envelope vs;
+  vs.set_protocol(kProtocolVersion);
+  vs.mutable_virtual_state()->set_valid(false);
+  vs.mutable_virtual_state()->set_theta_rad(nan);
+  EXPECT_EQ(status(vs), DecodeStatus::kBadValue);
+  pb::Envelope in;
+  in.set_protocol(kProtocolVersion);
+  in.mutable_device_input()->set_t_s(0.02);
+  in.mutable_device_input()->add_truth_t_s(0.02);
+  in.mutable_device_input()->add_truth_x_m(nan);
+  in.mutable_device_input()->add_truth_z_m(0.0);
+  EXPECT_EQ(status(in), DecodeStatus::kBadValue);
+  // a marker out of sight may be NaN; the frame is checked on its own (check_frame), the
+  // message's own times may not be
+  pb::Envelope tf;
+  tf.set_protocol(kProtocolVersion);
+  auto* f = tf.mutable_tracker_frames()->add_frames();
+  f->mutable_tip()->set_visible(false);
+  f->mutable_tip()->set_x_m(nan);
+  EXPECT_EQ(status(tf), DecodeStatus::kOk);
+  tf.mutable_tracker_frames()->set_source_stamp_s(nan);
+  EXPECT_EQ(status(tf), DecodeStatus::kBadValue);
+}
+
 TEST(Protocol, RandomBytesNeverCrash) {
   core::Rng rng(5);
   Decoder d;

@@ -522,6 +522,157 @@ TEST(RemoteEnvChecks, TheRunsEndStopsEveryNodeOnceBeforeTheEnvironmentIsDestroye
 }
 
 // ---------------------------------------------------------------------------------------
+// issue 21 (10): a device on its own clock, following docs/protocol.md section 10 literally
+
+// A device that knows nothing of the learner's clock: it samples at 1 kHz on its own steady
+// clock (1000 s off the learner's, to show that only differences matter) and maps it to trial time
+// by the protocol's rule; the hand position it reads is the newest truth the learner forwarded.
+class OwnClockDevice final : public NodeLogic {
+ public:
+  enum class Rule {
+    kTrialStart,    // the old text: trial time = device time - device time at TrialStart
+    kFirstRequest,  // docs/protocol.md now: anchored on the trial's first DeviceInput
+  };
+  explicit OwnClockDevice(Rule rule) : rule_(rule) {}
+  pb::Role role() const override { return pb::DEVICE; }
+  std::string open(const pb::Hello& h) override {
+    dt_ = config_from_toml(h.config_toml(), "the learner's config").timing.control_dt_s;
+    stopped_ = false;
+    return {};
+  }
+  void stop(std::string_view) override { stopped_ = true; }
+  std::string_view state() const override { return stopped_ ? "stopped" : "active"; }
+  void handle(const pb::Envelope& req, double, pb::Envelope& reply) override {
+    const double now = own_clock_s();
+    if (req.has_trial_start()) {
+      at_trial_start_ = now;
+      anchored_ = false;
+      seq_ = 0;
+      reply.mutable_ack()->set_state("active");
+      return;
+    }
+    const auto& in = req.device_input();
+    if (!anchored_) {
+      // the rule: the first DeviceInput after TrialStart arrives at or after trial time
+      // t_s - control_dt_s (the start of its period); the old text took TrialStart as trial time 0
+      origin_ = rule_ == Rule::kFirstRequest ? now : at_trial_start_;
+      origin_trial_s_ = rule_ == Rule::kFirstRequest ? in.t_s() - dt_ : 0.0;
+      next_capture_ = now;
+      anchored_ = true;
+    }
+    if (in.truth_x_m_size() > 0) x_m_ = in.truth_x_m(in.truth_x_m_size() - 1);
+    auto* out = reply.mutable_device_reading();
+    out->Clear();
+    out->set_period(in.period());
+    out->set_valid(false);
+    double captured = 0.0;
+    // every reading captured since the last request and by t_s, oldest first, each once
+    for (; next_capture_ <= now && origin_trial_s_ + (next_capture_ - origin_) <= in.t_s(); next_capture_ += 0.001) {
+      captured = next_capture_;
+      const double t = origin_trial_s_ + (captured - origin_);
+      out->add_stream_t_capture_s(t);
+      out->add_stream_seq(++seq_);
+      out->add_stream_x_m(x_m_);
+      out->add_stream_valid(true);
+      out->set_t_capture_s(t);
+      out->set_reading_seq(seq_);
+      out->set_x_m(x_m_);
+      out->set_y_m(0.0);
+      out->set_z_m(0.0);
+      out->set_valid(true);
+    }
+    if (!out->valid()) {
+      out->set_x_m(std::nan(""));
+      out->set_y_m(std::nan(""));
+      out->set_z_m(std::nan(""));
+    }
+    // the stamp of the newest capture, on the node's monotonic clock (the one its envelopes carry)
+    out->set_source_stamp_s(out->valid() ? captured - kOffset_s : monotonic_s());
+  }
+
+ private:
+  static constexpr double kOffset_s = 1000.0;
+  static double own_clock_s() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count() + kOffset_s;
+  }
+  Rule rule_;
+  double dt_ = 0.02;
+  bool stopped_ = false;
+  bool anchored_ = false;
+  double at_trial_start_ = 0.0, origin_ = 0.0, origin_trial_s_ = 0.0, next_capture_ = 0.0, x_m_ = 0.0;
+  std::uint64_t seq_ = 0;
+};
+
+// the virtual stage in realtime with the own-clock device
+struct OwnClockSet {
+  experiment::Config c;
+  NodeThread robot, virt;
+  zmq::context_t ctx{1};
+  EventLog device_log{"device"};
+  OwnClockDevice device;
+  Server server;
+  std::atomic<bool> quit{false};
+  std::thread serving;
+  fs::path dir;
+  EventLog log{"learner"};
+  OwnClockSet(const std::string& name, OwnClockDevice::Rule rule)
+      : c(config({"run.env=\"virtual\"", "run.seed=4", "net.clock=\"realtime\"", "net.max_overruns=1000"})),
+        robot(pb::ROBOT, c.net),
+        virt(pb::VIRTUAL, c.net),
+        device(rule),
+        server(ctx, "127.0.0.1", 0, ServerSecurity{}, 65536),
+        dir(made_dir(name)) {
+    device_log.set_echo(false);
+    serving = std::thread([this] {
+      ServeOptions o;
+      o.quit = &quit;
+      o.poll_s = 0.01;
+      serve(server, device, device_log, o);
+    });
+    log.set_echo(false);
+    log.open((dir / "events.log").string());
+  }
+  ~OwnClockSet() {
+    quit = true;
+    serving.join();
+    fs::remove_all(dir);
+  }
+  RemoteOptions options() {
+    RemoteOptions o;
+    o.endpoints = {robot.endpoint(), server.endpoint(), virt.endpoint(), {}};
+    o.log = &log;
+    return o;
+  }
+};
+
+TEST(RemoteEnvChecks, ADeviceOnItsOwnClockFollowingTheProtocolsRuleRuns) {
+  {
+    // the rule of docs/protocol.md section 10: every reading is taken, every decision runs
+    OwnClockSet set("ownclock", OwnClockDevice::Rule::kFirstRequest);
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    env.reset(rng);
+    for (int i = 0; i < 5; ++i) {
+      const auto r = env.step(0.0, rng);
+      ASSERT_NE(r.status, envs::StepStatus::kFault) << env.fault();
+      if (r.status == envs::StepStatus::kFailed) break;
+    }
+    env.stop_all("test done");
+    EXPECT_EQ(rejected_readings(env), 0u) << slurp(set.dir / "events.log");
+  }
+  {
+    // the old text (trial time from TrialStart) runs ahead by the warm-up and a period: no reading
+    // is ever captured by a period's end, and the warm-up fails
+    OwnClockSet set("oldclock", OwnClockDevice::Rule::kTrialStart);
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    EXPECT_THAT([&] { env.reset(rng); },
+                ::testing::ThrowsMessage<core::InputError>(HasSubstr("during the 0.1 s warm-up of trial 1")));
+    env.stop_all("test done");
+  }
+}
+
+// ---------------------------------------------------------------------------------------
 // item: refused CURVE keys go to the event log, throttled
 
 TEST(Transport, RefusedKeysGoToTheEventLogThrottled) {
