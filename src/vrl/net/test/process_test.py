@@ -597,10 +597,11 @@ def case_stale(vrl, tmp):
                               "--set", "net.max_overruns=1000")
     if rc != 3:
         fail(f"vrl up over a device with 5 s old stamps exited {rc}:\n{err}")
-    for want in ("the run was aborted after trial 10: 10 trials in a row were void: device: reading is 5.0",
-                 " s old when asked for (source_stamp_s; limit 0.1 s, net.max_data_age_s)"):
-        if want not in err:
-            fail(f"stderr lacks '{want}':\n{err}")
+    # 5 s less the request's own delay, give or take the clock offset's error
+    want = (r"the run was aborted after trial 10: 10 trials in a row were void: device: reading is "
+            r"(4\.9\d|5\.0\d) s old when asked for \(source_stamp_s; limit 0\.1 s, net\.max_data_age_s\)")
+    if not re.search(want, err):
+        fail(f"stderr does not match '{want}':\n{err}")
     robot_log = read(os.path.join(out, "logs", "robot.log")).decode()
     if "computed from stale data" in robot_log:
         fail(f"the robot had to refuse a set point made from the stale data:\n{robot_log}")

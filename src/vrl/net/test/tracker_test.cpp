@@ -165,6 +165,65 @@ TEST(RemoteEnvReal, MalformedTrackerFramesAreRejectedAndCounted) {
   EXPECT_THAT(text, HasSubstr("after the period's end"));
 }
 
+// issue 21 (7): a tracker whose stamps are 5 s old: the learner refuses its frames before any set
+// point follows from them, naming the tracker; the robot's own age check never has to
+class OldTracker final : public NodeLogic {
+ public:
+  explicit OldTracker(EventLog& log) : inner_(log) {}
+  pb::Role role() const override { return pb::TRACKER; }
+  std::string open(const pb::Hello& h) override { return inner_.open(h); }
+  void stop(std::string_view reason) override { inner_.stop(reason); }
+  std::string_view state() const override { return inner_.state(); }
+  std::uint32_t min_protocol() const override { return inner_.min_protocol(); }
+  void handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) override {
+    inner_.handle(req, now_s, reply);
+    if (reply.has_tracker_frames()) {
+      auto* tf = reply.mutable_tracker_frames();
+      tf->set_source_stamp_s(tf->source_stamp_s() - 5.0);
+    }
+  }
+
+ private:
+  TrackerNode inner_;
+};
+
+TEST(RemoteEnvReal, FramesSecondsOldVoidTheTrialBeforeAnySetPointNamingTheTracker) {
+  for (const std::string clock : {"lockstep", "realtime"}) {
+    SCOPED_TRACE(clock);
+    const auto c = real_config(1, {"net.clock=\"" + clock + "\"", "net.max_overruns=1000"});
+    NodeThread robot(pb::ROBOT, c.net);
+    const auto dir = fresh_dir("old_frames_" + clock);
+    fs::create_directories(dir);
+    robot.log().open((dir / "robot.log").string());
+    zmq::context_t ctx(1);
+    EventLog tracker_log("tracker");
+    tracker_log.set_echo(false);
+    OldTracker old(tracker_log);
+    Server server(ctx, "127.0.0.1", 0, ServerSecurity{}, 65536);
+    std::atomic<bool> quit{false};
+    std::thread serving([&] {
+      ServeOptions o;
+      o.quit = &quit;
+      o.poll_s = 0.01;
+      serve(server, old, tracker_log, o);
+    });
+    {
+      RemoteEnv env(c, real_options(robot.endpoint(), server.endpoint()));
+      core::Rng rng(1);
+      env.reset(rng);
+      EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+      // 5 s less the request's own delay, give or take the clock offset's error
+      EXPECT_THAT(env.fault(), ::testing::ContainsRegex("^tracker: frames are (4\\.9[0-9]|5\\.0[0-9]) s old when "
+                                                        "asked for \\(source_stamp_s; limit 0\\.1 s"));
+      env.stop_all("test done");
+    }
+    quit = true;
+    serving.join();
+    EXPECT_THAT(slurp(dir / "robot.log"), ::testing::Not(HasSubstr("stale data")));
+    fs::remove_all(dir);
+  }
+}
+
 TEST(TrackerNode, RefusesAVersion1SessionByName) {
   experiment::NetParams n;
   NodeThread tracker(pb::TRACKER, n);

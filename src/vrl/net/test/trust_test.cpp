@@ -361,9 +361,10 @@ TEST(RemoteEnvChecks, AReadingSecondsOldVoidsTheTrialBeforeAnySetPointIsSent) {
     env.reset(rng);
     const auto r = env.step(0.0, rng);
     EXPECT_EQ(r.status, envs::StepStatus::kFault);
-    EXPECT_THAT(env.fault(), HasSubstr("device: reading is 5.0"));
+    // 5 s less the request's own delay, give or take the clock offset's error
+    EXPECT_THAT(env.fault(), ::testing::ContainsRegex("^device: reading is (4\\.9[0-9]|5\\.0[0-9]) s old"));
     EXPECT_THAT(env.fault(), HasSubstr(" s old when asked for (source_stamp_s; limit 0.1 s, net.max_data_age_s)"));
-    EXPECT_THAT(set.events(), HasSubstr("fault: device: reading is 5.0"));
+    EXPECT_THAT(set.events(), ::testing::ContainsRegex("fault: device: reading is (4\\.9[0-9]|5\\.0[0-9]) s old"));
     env.stop_all("test done");
     // the learner refused first: the robot never saw a set point computed from the stale data
     EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
@@ -384,10 +385,10 @@ TEST(RemoteEnvChecks, RealtimeSendsNoSetPointFromDataThatAgedPastTheLimit) {
   core::Rng rng(1);
   env.reset(rng);
   EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
-  EXPECT_THAT(env.fault(), HasSubstr("device: reading is 0.1"));
+  EXPECT_THAT(env.fault(), ::testing::ContainsRegex("^device: reading is 0\\.[1-9][0-9] s old"));
   EXPECT_THAT(env.fault(),
               HasSubstr(" s old at the set point of period 1 (limit 0.1 s, net.max_data_age_s); no set point sent"));
-  EXPECT_THAT(set.events(), HasSubstr("safety: device: reading is 0.1"));
+  EXPECT_THAT(set.events(), ::testing::ContainsRegex("safety: device: reading is 0\\.[1-9][0-9] s old"));
   env.stop_all("test done");
   EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
 }
