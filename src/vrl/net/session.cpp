@@ -84,6 +84,7 @@ const pb::Envelope* NodeSession::exchange(pb::Envelope& req, Outcome& outcome, s
   ++stats_.requests;
   const auto before = client_->rejects();
   const double t0 = monotonic_s();
+  last_sent_s_ = t0;
   const pb::Envelope* r = client_->request(req, settings_.reply_timeout_s);
   const double t1 = monotonic_s();
   if (r == nullptr) {
@@ -110,6 +111,7 @@ const pb::Envelope* NodeSession::exchange(pb::Envelope& req, Outcome& outcome, s
       add(now.version, before.version, "of another version");
       add(now.no_body, before.no_body, "without a body");
       add(now.bad_value, before.bad_value, "with a bad value");
+      add(now.framing, before.framing, "badly framed");
       const auto decoded = now.total() - before.total();
       if (k > decoded)
         causes += fmt::format("{}{} replayed (seq not larger than the last)",

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -287,8 +288,9 @@ TEST(RemoteEnvChecks, AnEmptyStreamUnderTheFitIsNamedAsSuch) {
   core::Rng rng(1);
   EXPECT_THAT([&] { env.reset(rng); },
               ::testing::ThrowsMessage<core::InputError>(
-                  HasSubstr("sent no readings in DeviceReading.stream_* during the 0.1 s warm-up; "
-                            "hardware.hand_accel = \"fit\" needs them")));
+                  HasSubstr("sent no readings in DeviceReading.stream_* during the 0.1 s warm-up of trial ")));
+  EXPECT_THAT([&] { env.reset(rng); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("; hardware.hand_accel = \"fit\" needs them")));
 }
 
 TEST(RemoteEnvChecks, AReplayedReplyIsDroppedAndNamed) {
@@ -338,6 +340,337 @@ TEST(RemoteEnvChecks, RealtimeRecoversFromAStalledDevice) {
     if (r.status == envs::StepStatus::kFailed) break;
   }
   env.stop_all("test done");
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21 (7): the learner refuses stale data before any set point; the robot is the second line
+
+TEST(RemoteEnvChecks, AReadingSecondsOldVoidsTheTrialBeforeAnySetPointIsSent) {
+  for (const std::string clock : {"lockstep", "realtime"}) {
+    SCOPED_TRACE(clock);
+    TamperedSet set(
+        "old_" + clock,
+        [](std::int64_t, pb::Envelope& e) {
+          auto* r = e.mutable_device_reading();
+          r->set_source_stamp_s(r->source_stamp_s() - 5.0);  // a device whose stamps are 5 s old
+        },
+        {"net.clock=\"" + clock + "\"", "net.max_overruns=1000"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    env.reset(rng);
+    const auto r = env.step(0.0, rng);
+    EXPECT_EQ(r.status, envs::StepStatus::kFault);
+    // 5 s less the request's own delay, give or take the clock offset's error
+    EXPECT_THAT(env.fault(), ::testing::ContainsRegex("^device: reading is (4\\.9[0-9]|5\\.0[0-9]) s old"));
+    EXPECT_THAT(env.fault(), HasSubstr(" s old when asked for (source_stamp_s; limit 0.1 s, net.max_data_age_s)"));
+    EXPECT_THAT(set.events(), ::testing::ContainsRegex("fault: device: reading is (4\\.9[0-9]|5\\.0[0-9]) s old"));
+    env.stop_all("test done");
+    // the learner refused first: the robot never saw a set point computed from the stale data
+    EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
+  }
+}
+
+TEST(RemoteEnvChecks, RealtimeSendsNoSetPointFromDataThatAgedPastTheLimit) {
+  // fresh enough when fetched (97 ms), too old (over 100 ms) by the next set point
+  TamperedSet set(
+      "aged",
+      [](std::int64_t, pb::Envelope& e) {
+        auto* r = e.mutable_device_reading();
+        r->set_source_stamp_s(r->source_stamp_s() - 0.097);
+      },
+      {"net.clock=\"realtime\"", "net.max_overruns=1000"});
+  set.robot.log().open((set.dir / "robot.log").string());
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  env.reset(rng);
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), ::testing::ContainsRegex("^device: reading is 0\\.[1-9][0-9] s old"));
+  EXPECT_THAT(env.fault(),
+              HasSubstr(" s old at the set point of period 1 (limit 0.1 s, net.max_data_age_s); no set point sent"));
+  EXPECT_THAT(set.events(), ::testing::ContainsRegex("safety: device: reading is 0\\.[1-9][0-9] s old"));
+  env.stop_all("test done");
+  EXPECT_THAT(slurp(set.dir / "robot.log"), Not(HasSubstr("stale data")));
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21 (9): the warm-up says why no reading was taken; a device that stops later voids trials
+
+TEST(RemoteEnvChecks, TheWarmUpErrorGivesTheReasonTheReadingsWereRefused) {
+  TamperedSet set("refused", [](std::int64_t, pb::Envelope& e) {
+    auto* r = e.mutable_device_reading();
+    r->set_source_stamp_s(r->source_stamp_s() + 5.0);  // every reading from the future
+  });
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  try {
+    env.reset(rng);
+    ADD_FAILURE() << "the warm-up passed";
+  } catch (const core::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_THAT(what, HasSubstr("virtual environment: the device at tcp://127.0.0.1:"));
+    EXPECT_THAT(what, HasSubstr(" sent 100 readings in DeviceReading.stream_* during the 0.1 s warm-up of trial 1, "
+                                "and none could be taken; the last was refused: the device's reading of period 0 "
+                                "is stamped "));
+    EXPECT_THAT(what, HasSubstr(" s in the future (source_stamp_s); hardware.hand_accel = \"fit\" needs them"));
+    EXPECT_THAT(what, Not(HasSubstr("sent no readings")));
+  }
+}
+
+TEST(RemoteEnvChecks, ADeviceThatStopsSendingItsStreamLaterVoidsTheTrialNamingIt) {
+  // from trial 3 on the device answers without stream_* (each trial's warm-up starts at period -4)
+  int trial = 0;
+  TamperedSet set("silent", [&](std::int64_t period, pb::Envelope& e) {
+    if (period == -4) ++trial;
+    if (trial < 3) return;
+    auto* r = e.mutable_device_reading();
+    r->clear_stream_t_capture_s();
+    r->clear_stream_seq();
+    r->clear_stream_x_m();
+    r->clear_stream_valid();
+  });
+  RemoteEnv env(set.c, set.options());
+  core::Rng rng(1);
+  for (int t = 1; t <= 2; ++t) {
+    env.reset(rng);
+    ASSERT_NE(env.step(0.0, rng).status, envs::StepStatus::kFault) << env.fault();
+  }
+  // not a usage error once the run is under way: the trial is void, with the device named
+  ASSERT_NO_THROW(env.reset(rng));
+  EXPECT_EQ(env.step(0.0, rng).status, envs::StepStatus::kFault);
+  EXPECT_THAT(env.fault(), HasSubstr("virtual environment: the device at tcp://127.0.0.1:"));
+  EXPECT_THAT(env.fault(), HasSubstr(" sent no readings in DeviceReading.stream_* during the 0.1 s warm-up of "
+                                     "trial 3; hardware.hand_accel = \"fit\" needs them"));
+  EXPECT_THAT(set.events(), HasSubstr("fault: virtual environment: the device at"));
+  EXPECT_FALSE(env.gave_up());
+}
+
+TEST(RemoteEnvChecks, AHardwareFaultInEveryTrialAbortsTheRunWithItsFilesWhole) {
+  // the device stops sending stream_* after its first trial: a hardware fault, not a usage error
+  int trial = 0;
+  TamperedSet set("abort", [&](std::int64_t period, pb::Envelope& e) {
+    if (period == -4) ++trial;
+    if (trial < 2) return;
+    auto* r = e.mutable_device_reading();
+    r->clear_stream_t_capture_s();
+    r->clear_stream_seq();
+    r->clear_stream_x_m();
+    r->clear_stream_valid();
+  }, {"run.max_trials=30"});
+  RemoteEnv env(set.c, set.options());
+  experiment::RunOptions opt;
+  opt.out_dir = (set.dir / "run").string();
+  experiment::claim_run_dir(opt.out_dir, false);
+  const auto s = experiment::run_learning(set.c, env, opt);
+  EXPECT_THAT(s.aborted, HasSubstr("10 trials in a row were void: virtual environment: the device at"));
+  EXPECT_THAT(s.aborted, HasSubstr("sent no readings in DeviceReading.stream_*"));
+  EXPECT_TRUE(fs::exists(set.dir / "run" / "summary.json"));
+  EXPECT_THAT(slurp(set.dir / "run" / "summary.json"), HasSubstr("sent no readings in DeviceReading.stream_*"));
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21: the run's end stops every node, once, through the supervisor's ends (shutdown at a
+// normal end, estop with the reason otherwise), before the environment is destroyed
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
+  return n;
+}
+
+TEST(RemoteEnvChecks, TheRunsEndStopsEveryNodeOnceBeforeTheEnvironmentIsDestroyed) {
+  {
+    // a normal end: the nodes are told "the learner finished" by run_learning's shutdown()
+    TamperedSet set("end_normal", [](std::int64_t, pb::Envelope&) {}, {"run.max_trials=2"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    RemoteEnv env(set.c, set.options());
+    EXPECT_FALSE(env.needs_watchdog());  // its links time out on their own
+    experiment::RunOptions opt;
+    opt.out_dir = (set.dir / "run").string();
+    experiment::claim_run_dir(opt.out_dir, false);
+    const auto s = experiment::run_learning(set.c, env, opt);
+    ASSERT_TRUE(s.aborted.empty()) << s.aborted;
+    // the environment is still alive: the stop came from the run's end, not from a destructor
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested: the learner finished"), 1u)
+        << slurp(set.dir / "robot.log");
+    env.stop_all("again");  // a node is told once
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested:"), 1u);
+  }
+  {
+    // an aborted run: the nodes are e-stopped with the run's reason
+    int trial = 0;
+    TamperedSet set("end_abort", [&](std::int64_t period, pb::Envelope& e) {
+      if (period == -4) ++trial;
+      if (trial < 2) return;
+      e.mutable_device_reading()->set_error("the test's device fault");
+    }, {"run.max_trials=30"});
+    set.robot.log().open((set.dir / "robot.log").string());
+    std::string robot_log;
+    {
+      RemoteEnv env(set.c, set.options());
+      experiment::RunOptions opt;
+      opt.out_dir = (set.dir / "run").string();
+      experiment::claim_run_dir(opt.out_dir, false);
+      const auto s = experiment::run_learning(set.c, env, opt);
+      ASSERT_THAT(s.aborted, HasSubstr("10 trials in a row were void"));
+      robot_log = slurp(set.dir / "robot.log");
+    }
+    EXPECT_EQ(count_of(robot_log, "stop requested: 10 trials in a row were void: "), 1u) << robot_log;
+    EXPECT_THAT(robot_log, Not(HasSubstr("stop requested: the learner finished")));
+    // and the destructor told nobody again
+    EXPECT_EQ(count_of(slurp(set.dir / "robot.log"), "stop requested:"), count_of(robot_log, "stop requested:"));
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// issue 21 (10): a device on its own clock, following docs/protocol.md section 10 literally
+
+// A device that knows nothing of the learner's clock: it samples at 1 kHz on its own steady
+// clock (1000 s off the learner's, to show that only differences matter) and maps it to trial time
+// by the protocol's rule; the hand position it reads is the newest truth the learner forwarded.
+class OwnClockDevice final : public NodeLogic {
+ public:
+  enum class Rule {
+    kTrialStart,    // the old text: trial time = device time - device time at TrialStart
+    kFirstRequest,  // docs/protocol.md now: anchored on the trial's first DeviceInput
+  };
+  explicit OwnClockDevice(Rule rule) : rule_(rule) {}
+  pb::Role role() const override { return pb::DEVICE; }
+  std::string open(const pb::Hello& h) override {
+    dt_ = config_from_toml(h.config_toml(), "the learner's config").timing.control_dt_s;
+    stopped_ = false;
+    return {};
+  }
+  void stop(std::string_view) override { stopped_ = true; }
+  std::string_view state() const override { return stopped_ ? "stopped" : "active"; }
+  void handle(const pb::Envelope& req, double, pb::Envelope& reply) override {
+    const double now = own_clock_s();
+    if (req.has_trial_start()) {
+      at_trial_start_ = now;
+      anchored_ = false;
+      seq_ = 0;
+      reply.mutable_ack()->set_state("active");
+      return;
+    }
+    const auto& in = req.device_input();
+    if (!anchored_) {
+      // the rule: the first DeviceInput after TrialStart arrives at or after trial time
+      // t_s - control_dt_s (the start of its period); the old text took TrialStart as trial time 0
+      origin_ = rule_ == Rule::kFirstRequest ? now : at_trial_start_;
+      origin_trial_s_ = rule_ == Rule::kFirstRequest ? in.t_s() - dt_ : 0.0;
+      next_capture_ = now;
+      anchored_ = true;
+    }
+    if (in.truth_x_m_size() > 0) x_m_ = in.truth_x_m(in.truth_x_m_size() - 1);
+    auto* out = reply.mutable_device_reading();
+    out->Clear();
+    out->set_period(in.period());
+    out->set_valid(false);
+    double captured = 0.0;
+    // every reading captured since the last request and by t_s, oldest first, each once
+    for (; next_capture_ <= now && origin_trial_s_ + (next_capture_ - origin_) <= in.t_s(); next_capture_ += 0.001) {
+      captured = next_capture_;
+      const double t = origin_trial_s_ + (captured - origin_);
+      out->add_stream_t_capture_s(t);
+      out->add_stream_seq(++seq_);
+      out->add_stream_x_m(x_m_);
+      out->add_stream_valid(true);
+      out->set_t_capture_s(t);
+      out->set_reading_seq(seq_);
+      out->set_x_m(x_m_);
+      out->set_y_m(0.0);
+      out->set_z_m(0.0);
+      out->set_valid(true);
+    }
+    if (!out->valid()) {
+      out->set_x_m(std::nan(""));
+      out->set_y_m(std::nan(""));
+      out->set_z_m(std::nan(""));
+    }
+    // the stamp of the newest capture, on the node's monotonic clock (the one its envelopes carry)
+    out->set_source_stamp_s(out->valid() ? captured - kOffset_s : monotonic_s());
+  }
+
+ private:
+  static constexpr double kOffset_s = 1000.0;
+  static double own_clock_s() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count() + kOffset_s;
+  }
+  Rule rule_;
+  double dt_ = 0.02;
+  bool stopped_ = false;
+  bool anchored_ = false;
+  double at_trial_start_ = 0.0, origin_ = 0.0, origin_trial_s_ = 0.0, next_capture_ = 0.0, x_m_ = 0.0;
+  std::uint64_t seq_ = 0;
+};
+
+// the virtual stage in realtime with the own-clock device
+struct OwnClockSet {
+  experiment::Config c;
+  NodeThread robot, virt;
+  zmq::context_t ctx{1};
+  EventLog device_log{"device"};
+  OwnClockDevice device;
+  Server server;
+  std::atomic<bool> quit{false};
+  std::thread serving;
+  fs::path dir;
+  EventLog log{"learner"};
+  OwnClockSet(const std::string& name, OwnClockDevice::Rule rule)
+      : c(config({"run.env=\"virtual\"", "run.seed=4", "net.clock=\"realtime\"", "net.max_overruns=1000"})),
+        robot(pb::ROBOT, c.net),
+        virt(pb::VIRTUAL, c.net),
+        device(rule),
+        server(ctx, "127.0.0.1", 0, ServerSecurity{}, 65536),
+        dir(made_dir(name)) {
+    device_log.set_echo(false);
+    serving = std::thread([this] {
+      ServeOptions o;
+      o.quit = &quit;
+      o.poll_s = 0.01;
+      serve(server, device, device_log, o);
+    });
+    log.set_echo(false);
+    log.open((dir / "events.log").string());
+  }
+  ~OwnClockSet() {
+    quit = true;
+    serving.join();
+    fs::remove_all(dir);
+  }
+  RemoteOptions options() {
+    RemoteOptions o;
+    o.endpoints = {robot.endpoint(), server.endpoint(), virt.endpoint(), {}};
+    o.log = &log;
+    return o;
+  }
+};
+
+TEST(RemoteEnvChecks, ADeviceOnItsOwnClockFollowingTheProtocolsRuleRuns) {
+  {
+    // the rule of docs/protocol.md section 10: every reading is taken, every decision runs
+    OwnClockSet set("ownclock", OwnClockDevice::Rule::kFirstRequest);
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    env.reset(rng);
+    for (int i = 0; i < 5; ++i) {
+      const auto r = env.step(0.0, rng);
+      ASSERT_NE(r.status, envs::StepStatus::kFault) << env.fault();
+      if (r.status == envs::StepStatus::kFailed) break;
+    }
+    env.stop_all("test done");
+    EXPECT_EQ(rejected_readings(env), 0u) << slurp(set.dir / "events.log");
+  }
+  {
+    // the old text (trial time from TrialStart) runs ahead by the warm-up and a period: no reading
+    // is ever captured by a period's end, and the warm-up fails
+    OwnClockSet set("oldclock", OwnClockDevice::Rule::kTrialStart);
+    RemoteEnv env(set.c, set.options());
+    core::Rng rng(1);
+    EXPECT_THAT([&] { env.reset(rng); },
+                ::testing::ThrowsMessage<core::InputError>(HasSubstr("during the 0.1 s warm-up of trial 1")));
+    env.stop_all("test done");
+  }
 }
 
 // ---------------------------------------------------------------------------------------
