@@ -63,7 +63,7 @@ int run_learn(const LearnArgs& a) {
     }
   }
   // before the recorder or the run writes anything into it: one run per folder
-  experiment::claim_run_dir(a.out, a.force);
+  const auto out_lock = experiment::claim_run_dir(a.out, a.force);  // held for the run
   if (!a.init.empty()) {
     if (const auto w = init_model_warning(a.init); !w.empty()) std::fprintf(stderr, "vrl: warning: %s\n", w.c_str());
   }

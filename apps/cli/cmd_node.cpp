@@ -119,7 +119,8 @@ int run_learner(const NodeArgs& a) {
   if (a.out.empty()) throw core::InputError("vrl node learner: --out is required");
   const auto view_flags = networked_view_flags(a.view, c);
   // one run per folder, as vrl learn
-  if (!a.out_claimed) experiment::claim_run_dir(a.out, a.force);
+  core::FolderLock out_lock;  // held for the run (vrl up holds it for its learner)
+  if (!a.out_claimed) out_lock = experiment::claim_run_dir(a.out, a.force);
   net::EventLog log("learner");
   log.open((std::filesystem::path(a.out) / "events.log").string());
   // by default the nodes listen on this host at base + their offset

@@ -48,7 +48,7 @@ int run_replay(const ReplayArgs& a) {
     throw core::InputError(
         fmt::format("--out '{}' is the recorded run's own folder; choose another", a.out));
   }
-  experiment::claim_run_dir(a.out, a.force);
+  const auto out_lock = experiment::claim_run_dir(a.out, a.force);  // held for the replay
   ProgressLine progress("[replay] ", 0, a.quiet);
   experiment::RunOptions opt;
   opt.out_dir = a.out;

@@ -245,7 +245,8 @@ int run_up(const UpArgs& a) {
                            : fs::path(a.out);
   // one run per folder, as vrl learn; the learner is told the folder is claimed (the nodes' logs go
   // there)
-  if (!a.out.empty()) experiment::claim_run_dir(a.out, a.force);
+  core::FolderLock out_lock;  // held while the nodes run
+  if (!a.out.empty()) out_lock = experiment::claim_run_dir(a.out, a.force);
   {
     std::error_code ec;
     fs::create_directories(dir / "logs", ec);

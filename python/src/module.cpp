@@ -43,7 +43,7 @@ bool is_file_problem(std::string_view m) {
        {"cannot open", "is a folder", "not a regular file", "cannot create", "not writable",
         "cannot write", "writing '", "writing model file", "cannot move", "cannot rename",
         "cannot remove", "cannot list", "already holds files", "holds files vrl does not write",
-        "not a folder", "does not exist"}) {
+        "not a folder", "does not exist", "is in use by another vrl process"}) {
     if (m.find(p) != std::string_view::npos) return true;
   }
   return false;
@@ -267,7 +267,7 @@ void learn(const std::string& config_path, const std::vector<std::string>& overr
                       init, out));
     }
   }
-  experiment::claim_run_dir(out, force);
+  const auto out_lock = experiment::claim_run_dir(out, force);  // held for the run
   PyObserver observer(std::move(callback));
   experiment::RunOptions opt;
   opt.out_dir = out;

@@ -16,6 +16,16 @@ whole_rows() {
   awk -F, 'NF != 7 { bad = 1; print "bad row " NR ": " $0 } END { exit bad }' "$1" || fail "$1 has a broken row"
 }
 
+# waits (up to 60 s) until a vrl process holds the folder $1
+wait_for_lock() {
+  local i
+  for ((i = 0; i < 600; i++)); do
+    [ -s "$1/.vrl-lock" ] && return 0
+    sleep 0.1
+  done
+  fail "no process took $1 within 60 s"
+}
+
 case $case_ in
 learn_out_reuse)
   d=$tmp/run
@@ -76,6 +86,14 @@ up_reused_out)
   [ $rc -eq 2 ] && grep -q "a second run would mix" <<<"$err" || fail "node learner into a used folder: $rc $err"
   run "$vrl" up --env virtual --max-trials 1 --quiet --force --out "$d"; [ $rc -eq 0 ] || fail "up --force: $rc $err"
   [ -s "$d/summary.json" ] && [ -s "$d/net.json" ] || fail "up --force left no run"
+  # --curve's keys are vrl's own files too: --force replaces such a run, but not a user's key
+  run "$vrl" up --env virtual --max-trials 1 --quiet --force --curve --out "$d"; [ $rc -eq 0 ] || fail "up --curve: $rc $err"
+  [ -s "$d/keys/node.key" ] || fail "up --curve wrote no keys"
+  run "$vrl" up --env virtual --max-trials 1 --quiet --force --curve --out "$d"
+  [ $rc -eq 0 ] || fail "up --force --curve over a --curve run: $rc $err"
+  echo mine >"$d/keys/mine.key"
+  run "$vrl" up --env virtual --max-trials 1 --quiet --force --out "$d"
+  [ $rc -eq 2 ] && grep -q "keys/mine.key.*nothing was removed" <<<"$err" || fail "--force beside a user's key: $rc $err"
   ;;
 up_disk_full)
   # the learner cannot write its files, nor its log: vrl up still says why it failed
@@ -84,6 +102,41 @@ up_disk_full)
   [ $rc -eq 2 ] || fail "expected exit 2, got $rc: $err"
   grep -q "vrl: error: the learner ended with exit code 2 and .*learner.log holds no reason" <<<"$err" || fail "message: $err"
   [ ! -e "$d/summary.json" ] || fail "a summary.json after failed writes"
+  ;;
+learn_concurrent)
+  # two runs into one empty folder at once: the second is refused, naming the first's pid
+  d=$tmp/run
+  "$vrl" learn --max-trials 100000 --quiet --out "$d" 2>"$tmp/first.err" >/dev/null &
+  first=$!
+  wait_for_lock "$d"
+  run "$vrl" learn --max-trials 2 --quiet --out "$d"
+  [ $rc -eq 2 ] && grep -q "output folder '$d' is in use by another vrl process (pid $first)" <<<"$err" ||
+    { kill -TERM $first; wait $first; fail "a second learn beside a running one: $rc $err"; }
+  run "$vrl" learn --max-trials 2 --quiet --force --out "$d"
+  [ $rc -eq 2 ] && grep -q "pid $first" <<<"$err" || { kill -TERM $first; wait $first; fail "--force: $rc $err"; }
+  kill -TERM $first; wait $first; rc=$?
+  [ $rc -eq 130 ] || fail "the first run, stopped: exit $rc $(cat "$tmp/first.err")"
+  [ ! -e "$d/.vrl-lock" ] || fail "the lock file outlived its run"
+  whole_rows "$d/trials.csv"
+  # a lock file left by a crashed run is nobody's: the folder counts as its run's alone
+  echo 999999 >"$d/.vrl-lock"
+  run "$vrl" learn --max-trials 2 --quiet --force --out "$d"; [ $rc -eq 0 ] || fail "after a stale lock: $rc $err"
+  e=$tmp/empty; mkdir -p "$e"; echo 999999 >"$e/.vrl-lock"
+  run "$vrl" learn --max-trials 2 --quiet --out "$e"; [ $rc -eq 0 ] || fail "a folder with only a stale lock: $rc $err"
+  ;;
+study_concurrent)
+  # a --resume while another study writes the folder is refused too
+  d=$tmp/study
+  "$vrl" study table1 --seeds 1 --max-trials 100000 --quiet --out "$d" 2>"$tmp/first.err" >/dev/null &
+  first=$!
+  wait_for_lock "$d"
+  run "$vrl" study table1 --seeds 1 --max-trials 1 --quiet --resume --out "$d"
+  r1=$rc e1=$err
+  run "$vrl" sweep --seeds 1 --max-trials 1 --quiet --resume --out "$d"
+  r2=$rc e2=$err
+  kill -TERM $first; wait $first
+  [ $r1 -eq 2 ] && grep -q "is in use by another vrl process (pid $first)" <<<"$e1" || fail "study --resume: $r1 $e1"
+  [ $r2 -eq 2 ] && grep -q "is in use by another vrl process (pid $first)" <<<"$e2" || fail "sweep --resume: $r2 $e2"
   ;;
 keygen)
   run "$vrl" keygen robot --dir "$tmp/keys"; [ $rc -eq 0 ] || fail "keygen: $rc $err"

@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -42,6 +45,68 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   }
   fs::remove(tmp, ec);
   throw InputError(fmt::format("writing '{}' failed: {}", path.string(), why));
+}
+
+FolderLock& FolderLock::operator=(FolderLock&& o) noexcept {
+  if (this != &o) {
+    release();
+    fd_ = o.fd_;
+    path_ = std::move(o.path_);
+    o.fd_ = -1;
+  }
+  return *this;
+}
+
+void FolderLock::release() noexcept {
+  if (fd_ < 0) return;
+  // removed while still held, so that no one can take the lock on a file that is going away
+  ::unlink(path_.c_str());
+  ::close(fd_);
+  fd_ = -1;
+}
+
+FolderLock lock_folder(const std::filesystem::path& dir) {
+  const auto path = dir / kFolderLockFile;
+  // a holder that releases removes the file: a lock taken on the removed file is taken again
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd < 0) {
+      throw InputError(fmt::format("output folder '{}': cannot create '{}': {}", dir.string(), path.string(),
+                                   std::strerror(errno)));
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      char buf[32] = {};
+      const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+      ::close(fd);
+      if (err != EWOULDBLOCK) {
+        throw InputError(fmt::format("output folder '{}': cannot lock '{}': {}", dir.string(), path.string(),
+                                     std::strerror(err)));
+      }
+      std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+      while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+      throw InputError(fmt::format(
+          "output folder '{}' is in use by another vrl process ({}): two runs would mix their files; "
+          "wait for it to end or choose another folder",
+          dir.string(), pid.empty() ? std::string("its pid not written") : "pid " + pid));
+    }
+    struct stat held {}, now {};
+    if (::fstat(fd, &held) != 0 || ::stat(path.c_str(), &now) != 0 || held.st_ino != now.st_ino ||
+        held.st_dev != now.st_dev) {
+      ::close(fd);
+      continue;
+    }
+    // the pid only names the holder in a refusal: the flock is the lock, so a write that fails
+    // (a full disk) leaves the folder held all the same
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd, 0) == 0) (void)::pwrite(fd, pid.data(), pid.size(), 0);
+    FolderLock lock;
+    lock.fd_ = fd;
+    lock.path_ = path;
+    return lock;
+  }
+  throw InputError(fmt::format("output folder '{}': cannot lock '{}': it keeps being replaced", dir.string(),
+                               path.string()));
 }
 
 }  // namespace vrl::core

@@ -15,4 +15,33 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 /// False, with errno set, when a write fails.
 bool write_all(int fd, const char* data, std::size_t n);
 
+/// The file in a folder that says which process writes there (kFolderLockFile: ".vrl-lock").
+inline constexpr const char* kFolderLockFile = ".vrl-lock";
+
+/// A folder held by this process for as long as the object lives: an exclusive flock on
+/// DIR/.vrl-lock, which holds the holder's pid. Released (the file removed, then unlocked) when
+/// destroyed; a lock file a crashed process left behind is not held by anyone and is reused.
+class FolderLock {
+ public:
+  FolderLock() = default;
+  FolderLock(FolderLock&& o) noexcept : fd_(o.fd_), path_(std::move(o.path_)) { o.fd_ = -1; }
+  FolderLock& operator=(FolderLock&& o) noexcept;
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+  ~FolderLock() { release(); }
+  bool held() const { return fd_ >= 0; }
+  void release() noexcept;
+
+ private:
+  friend FolderLock lock_folder(const std::filesystem::path& dir);
+  int fd_ = -1;
+  std::filesystem::path path_;
+};
+
+/// Takes the folder `dir` (which must exist) for this process, at once or not at all: throws
+/// core::InputError naming the folder and the pid of the process that holds it when another
+/// does (in this process or another), or naming the system's reason when the lock file cannot
+/// be made.
+[[nodiscard]] FolderLock lock_folder(const std::filesystem::path& dir);
+
 }  // namespace vrl::core

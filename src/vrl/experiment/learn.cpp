@@ -131,24 +131,42 @@ std::string config_hash(const std::string& toml_text) {
   return fmt::format("fnv1a64:{:016x}", core::fnv1a(toml_text.data(), toml_text.size()));
 }
 
-void claim_out_dir(const fs::path& dir, bool force, const std::function<bool(const fs::path&, bool)>& ours,
-                   const std::string& hint) {
+namespace {
+// whether `dir` holds anything but the lock file
+bool holds_files(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().filename() != core::kFolderLockFile) return true;
+  }
+  if (ec) throw core::InputError(fmt::format("output folder '{}': cannot list it: {}", dir.string(), ec.message()));
+  return false;
+}
+}  // namespace
+
+core::FolderLock hold_out_dir(const fs::path& dir) {
   std::error_code ec;
   const auto st = fs::symlink_status(dir, ec);
   if (fs::exists(st) && !fs::is_directory(fs::status(dir, ec))) {
     throw core::InputError(fmt::format("output folder '{}': not a folder", dir.string()));
   }
-  if (!fs::exists(st) || fs::is_empty(dir, ec)) {
-    fs::create_directories(dir, ec);
-    if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", dir.string(), ec.message()));
-    return;
-  }
+  fs::create_directories(dir, ec);
+  if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", dir.string(), ec.message()));
+  return core::lock_folder(dir);
+}
+
+core::FolderLock claim_out_dir(const fs::path& dir, bool force, const std::function<bool(const fs::path&, bool)>& ours,
+                               const std::string& hint) {
+  // held before the folder is looked at: a second claim is refused, never mixed in
+  auto lock = hold_out_dir(dir);
+  std::error_code ec;
+  if (!holds_files(dir)) return lock;
   if (!force) throw core::InputError(fmt::format("output folder '{}' already holds files: {}", dir.string(), hint));
   // look through everything first: nothing is removed unless all of it is vrl's
   std::vector<fs::path> files, folders, foreign;
   fs::recursive_directory_iterator it(dir, ec), end;
   for (; !ec && it != end; it.increment(ec)) {
     const auto rel = it->path().lexically_relative(dir);
+    if (rel == core::kFolderLockFile) continue;  // this claim's own, held
     const bool folder = it->is_directory(ec) && !it->is_symlink(ec);
     if (!ours(rel, folder)) {
       foreign.push_back(rel);
@@ -177,25 +195,30 @@ void claim_out_dir(const fs::path& dir, bool force, const std::function<bool(con
       throw core::InputError(fmt::format("--force: cannot remove '{}': {}", f->string(), ec.message()));
     }
   }
+  return lock;
 }
 
 bool is_run_file(const fs::path& rel, bool is_folder) {
   const auto parts = std::distance(rel.begin(), rel.end());
   const std::string name = rel.filename().string();
   if (parts == 2 && rel.begin()->string() == "logs") return !is_folder && rel.extension() == ".log";  // vrl up's node logs
+  if (parts == 2 && rel.begin()->string() == "keys") {  // vrl up --curve's throwaway keys
+    return !is_folder && (name == "node.key" || name == "node.pub" || name == "learner.key" || name == "learner.pub");
+  }
   if (parts != 1) return false;
-  if (is_folder) return name == "logs";
+  if (is_folder) return name == "logs" || name == "keys";
   std::string base = name;
   if (base.size() > 4 && base.ends_with(".tmp")) base.resize(base.size() - 4);
   for (const char* f : {"config.toml", "trials.csv", "model.vrlm", "trace.csv", "summary.json", "replay.csv",
-                        "replay_trials.csv", "events.log", "net.json", "timing.csv", kIoRecordFile, ".vrl-write-test"}) {
+                        "replay_trials.csv", "events.log", "net.json", "timing.csv", kIoRecordFile, ".vrl-write-test",
+                        core::kFolderLockFile}) {
     if (base == f) return true;
   }
   return false;
 }
 
-void claim_run_dir(const std::string& dir, bool force) {
-  claim_out_dir(dir, force, is_run_file,
+core::FolderLock claim_run_dir(const std::string& dir, bool force) {
+  return claim_out_dir(dir, force, is_run_file,
                 "a second run would mix its files with the first's; choose another --out, or pass "
                 "--force to replace the run in it");
 }

@@ -111,15 +111,22 @@ using core::write_file_atomically;
 /// `ours(relative path, is_folder)` accepts are removed, folders only after what they hold. A
 /// folder holding anything `ours` does not accept is refused with nothing removed, naming
 /// those entries, since --force must never delete a user's files. Throws core::InputError.
-void claim_out_dir(const std::filesystem::path& dir, bool force,
+/// The folder is held (hold_out_dir) before it is looked at and for as long as the returned
+/// lock lives: keep it for the whole run, so that a second claim meanwhile is refused, naming
+/// this process, instead of mixing its files in.
+[[nodiscard]] core::FolderLock claim_out_dir(const std::filesystem::path& dir, bool force,
                    const std::function<bool(const std::filesystem::path&, bool)>& ours,
                    const std::string& hint);
 
 /// Whether a learning run, `vrl up` or the live view's recorder writes `rel` into a run folder.
 bool is_run_file(const std::filesystem::path& rel, bool is_folder);
 
+/// The folder `dir`, created if absent, held by this process for as long as the lock lives
+/// (core::lock_folder) without looking at what it holds: a --resume's. Throws core::InputError.
+[[nodiscard]] core::FolderLock hold_out_dir(const std::filesystem::path& dir);
+
 /// claim_out_dir for vrl learn's --out (and --force).
-void claim_run_dir(const std::string& dir, bool force);
+[[nodiscard]] core::FolderLock claim_run_dir(const std::string& dir, bool force);
 
 /// The environment a config names. Throws core::InputError for one that cannot be built.
 std::unique_ptr<envs::Env> make_env(const Config& c);

@@ -107,11 +107,11 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   if (opt.jobs < 0) throw core::InputError(fmt::format("study: --jobs must be >= 0 (got {})", opt.jobs));
   if (opt.resume && opt.force) throw core::InputError("study: --resume and --force exclude each other");
   const fs::path root = opt.out_dir;
-  if (!opt.resume) {
-    claim_out_dir(root, opt.force, is_study_file,
-                  "pass --resume to continue the study in it (its finished stages are reused), or "
-                  "--force to replace it");
-  }
+  // held for the whole study, --resume too: a second study into the folder is refused meanwhile
+  const auto out_lock = opt.resume ? hold_out_dir(root)
+                                   : claim_out_dir(root, opt.force, is_study_file,
+                                                   "pass --resume to continue the study in it (its finished "
+                                                   "stages are reused), or --force to replace it");
   std::error_code ec;
   fs::create_directories(root, ec);
   if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", root.string(), ec.message()));

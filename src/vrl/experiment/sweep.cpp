@@ -348,11 +348,11 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
     if (p[0] == "figures") return p.size() == 2 && !is_folder && b.starts_with("sweep.");
     return is_runner_file(rel, is_folder, names);
   };
-  if (!opt.resume) {
-    claim_out_dir(root, opt.force, ours,
-                  "pass --resume to continue the sweep in it (its finished runs are reused), or "
-                  "--force to replace it");
-  }
+  // held for the whole sweep, --resume too: a second sweep into the folder is refused meanwhile
+  const auto out_lock = opt.resume ? hold_out_dir(root)
+                                   : claim_out_dir(root, opt.force, ours,
+                                                   "pass --resume to continue the sweep in it (its finished "
+                                                   "runs are reused), or --force to replace it");
   std::error_code ec;
   fs::create_directories(root, ec);
   if (ec)

@@ -1,5 +1,6 @@
 #include "vrl/experiment/learn.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -313,29 +314,58 @@ TEST(Learn, StopNowOnAFullDiskLeavesNoHalfWrittenFile) {
 // old summary beside a new config); --force replaces a run, but never a user's other files
 TEST(Learn, AnOutputFolderHoldsOneRun) {
   const auto dir = fresh_dir("claim");
-  claim_run_dir(dir.string(), false);  // absent: created
+  (void)claim_run_dir(dir.string(), false);  // absent: created
   EXPECT_TRUE(fs::is_directory(dir));
-  claim_run_dir(dir.string(), false);  // empty: used
+  (void)claim_run_dir(dir.string(), false);  // empty: used
   run(small(2), dir);
   std::ofstream(dir / "replay.csv") << "old";
-  EXPECT_THAT([&] { claim_run_dir(dir.string(), false); },
+  EXPECT_THAT([&] { (void)claim_run_dir(dir.string(), false); },
               ::testing::ThrowsMessage<core::InputError>(
                   ::testing::AllOf(HasSubstr("already holds files"), HasSubstr("--force"))));
   std::ofstream(dir / "notes.txt") << "mine";
   fs::create_directories(dir / "plots");
-  EXPECT_THAT([&] { claim_run_dir(dir.string(), true); },
+  EXPECT_THAT([&] { (void)claim_run_dir(dir.string(), true); },
               ::testing::ThrowsMessage<core::InputError>(
                   ::testing::AllOf(HasSubstr("notes.txt"), HasSubstr("plots"), HasSubstr("nothing was removed"))));
   EXPECT_TRUE(fs::exists(dir / "summary.json"));
   EXPECT_TRUE(fs::exists(dir / "replay.csv"));
   fs::remove(dir / "notes.txt");
   fs::remove(dir / "plots");
-  claim_run_dir(dir.string(), true);
+  (void)claim_run_dir(dir.string(), true);
   EXPECT_TRUE(fs::is_directory(dir));
   EXPECT_TRUE(fs::is_empty(dir));
   std::ofstream(dir / "x") << "x";
-  EXPECT_THAT([&] { claim_run_dir((dir / "x").string(), true); },
+  EXPECT_THAT([&] { (void)claim_run_dir((dir / "x").string(), true); },
               ::testing::ThrowsMessage<core::InputError>(HasSubstr("not a folder")));
+  fs::remove_all(dir);
+}
+
+// a claim holds the folder until it is released: a second claim meanwhile, --force or not, is
+// refused naming the holder, and touches nothing
+TEST(Learn, AClaimedFolderIsHeldUntilReleased) {
+  const auto dir = fresh_dir("held");
+  {
+    const auto lock = claim_run_dir(dir.string(), false);
+    ASSERT_TRUE(lock.held());
+    const auto pid = fmt::format("pid {}", ::getpid());
+    for (const bool force : {false, true}) {
+      EXPECT_THAT([&] { (void)claim_run_dir(dir.string(), force); },
+                  ::testing::ThrowsMessage<core::InputError>(
+                      ::testing::AllOf(HasSubstr("is in use by another vrl process"), HasSubstr(pid))));
+    }
+    EXPECT_THAT([&] { (void)hold_out_dir(dir); },
+                ::testing::ThrowsMessage<core::InputError>(HasSubstr(pid)));
+    EXPECT_TRUE(fs::exists(dir / core::kFolderLockFile));
+  }
+  EXPECT_TRUE(fs::is_empty(dir));  // released: the lock file is gone
+  // one left by a crashed process holds nothing: the folder still counts as empty
+  std::ofstream(dir / core::kFolderLockFile) << "999999\n";
+  { const auto lock = claim_run_dir(dir.string(), false); }
+  EXPECT_TRUE(is_run_file(core::kFolderLockFile, false));
+  // vrl up --curve's keys are its own, a user's other key is not
+  EXPECT_TRUE(is_run_file("keys", true));
+  EXPECT_TRUE(is_run_file("keys/learner.key", false));
+  EXPECT_FALSE(is_run_file("keys/mine.key", false));
   fs::remove_all(dir);
 }
 
