@@ -17,7 +17,7 @@ void add_config_command(CLI::App& app, std::vector<Command>& out) {
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("config", "print the resolved configuration as TOML");
-  cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  cmd->add_option("--config", a->config, "TOML config file")->check(input_file("config file"));
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   out.push_back({cmd, [a] {
                    const auto c = experiment::load_config(a->config, a->sets);

@@ -101,14 +101,12 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   auto args = std::make_shared<LearnArgs>();
   auto* cmd = app.add_subcommand("learn", "learn on one environment until the stop rule or the trial cap");
   cmd->add_option("--env", args->env, "sim | virtual | real (default: the config's run.env)");
-  cmd->add_option("--seed", args->seed, "random seed (default: the config's run.seed)")
-      ->check(integer_in(0, std::numeric_limits<std::int64_t>::max()));
+  add_seed_option(cmd, args->seed, "random seed (default: the config's run.seed)");
   cmd->add_option("--config", args->config, "TOML config file (default: built-in paper settings)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("config file"));
   cmd->add_option("--set", args->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--out", args->out, "output folder")->required();
-  cmd->add_option("--max-trials", args->max_trials, "trial cap")
-      ->check(integer_in(1, std::numeric_limits<int>::max()));
+  add_max_trials_option(cmd, args->max_trials, "trial cap");
   cmd->add_option("--init", args->init, "continue from this model file (a run folder's model.vrlm)");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
   cmd->add_flag("--force", args->force,
@@ -121,7 +119,8 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
                 "times, for vrl replay");
   cmd->add_option("--hardware-plugin", args->hardware_plugin,
                   "run the stage on the environment this shared library builds (a lab's own arm, device "
-                  "or tracker; docs/hardware.md section 3b)");
+                  "or tracker; docs/hardware.md section 3b)")
+      ->check(input_file("hardware plugin", true));
   cmd->add_flag("--record", args->view.record, "write replay.csv and replay_trials.csv for vrl view");
   cmd->add_option("--record-every", args->view.record_every, "with --record, keep the motion of every k-th trial (default 10)");
   out.push_back({cmd, [args] { return run_learn(*args); }});

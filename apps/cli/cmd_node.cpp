@@ -241,11 +241,10 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
       "node", "run one networked node: robot, device, virtual, tracker or learner");
   cmd->add_option("role", a->role, "robot | device | virtual | tracker | learner")->required();
   cmd->add_option("--config", a->config, "TOML config file (default: built-in paper settings)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("config file"));
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--host", a->host, "address to listen on (default net.bind_host)");
-  cmd->add_option("--port", a->port,
-                  "port to listen on (default net.base_port + offset; 0 = ephemeral)");
+  add_port_option(cmd, a->port, "port to listen on (default net.base_port + offset; 0 = ephemeral)");
   cmd->add_option("--key", a->key,
                   "this node's CURVE key pair (vrl keygen); required off loopback");
   cmd->add_option("--allow", a->allow,
@@ -253,13 +252,14 @@ void add_node_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--server-key", a->server_key, "learner: the nodes' CURVE public key");
   cmd->add_option("--log", a->log, "append events to this file too");
   cmd->add_option("--robot", a->robot,
-                  "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810");
-  cmd->add_option("--device", a->device, "learner: the device node's endpoint");
-  cmd->add_option("--virtual", a->virt, "learner: the virtual-space node's endpoint");
-  cmd->add_option("--tracker", a->tracker, "learner: the tracker node's endpoint (--env real)");
+                  "learner: the robot node's endpoint, e.g. tcp://127.0.0.1:47810")
+      ->check(endpoint());
+  cmd->add_option("--device", a->device, "learner: the device node's endpoint")->check(endpoint());
+  cmd->add_option("--virtual", a->virt, "learner: the virtual-space node's endpoint")->check(endpoint());
+  cmd->add_option("--tracker", a->tracker, "learner: the tracker node's endpoint (--env real)")->check(endpoint());
   cmd->add_option("--env", a->env, "learner: environment (virtual or real)");
-  cmd->add_option("--seed", a->seed, "learner: random seed");
-  cmd->add_option("--max-trials", a->max_trials, "learner: trial cap");
+  add_seed_option(cmd, a->seed, "learner: random seed");
+  add_max_trials_option(cmd, a->max_trials, "learner: trial cap");
   cmd->add_option("--out", a->out, "learner: output folder");
   cmd->add_option("--init", a->init, "learner: continue from this model file");
   cmd->add_flag("--force", a->force,

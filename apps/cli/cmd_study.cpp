@@ -121,16 +121,12 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   auto* study = app.add_subcommand("study", "run one of the paper's studies");
   study->require_subcommand(1);
   auto* t1 = study->add_subcommand("table1", "Table 1: real only, sim then real, virtual then real");
-  t1->add_option("--seeds", a->seeds, "number of seeds (default 5; the paper ran 3)")->check(CLI::Range(1, 1000));
-  // every stage's seed, first_seed + seeds - 1, must fit the config's run.seed (>= 0) and an int
-  t1->add_option("--first-seed", a->first_seed, "first seed")
-      ->check(integer_in(0, std::numeric_limits<int>::max() - 1000));
+  add_seed_range_options(t1, a->seeds, a->first_seed, "number of seeds (default 5; the paper ran 3)");
   t1->add_option("--out", a->out, "output folder (default runs/table1)");
-  t1->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  t1->add_option("--config", a->config, "TOML config file")->check(input_file("config file"));
   t1->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
-  t1->add_option("--jobs", a->jobs, "parallel chains with --engine local (default: the CPUs this process may use)")->check(integer_in(0, 1024));
-  t1->add_option("--max-trials", a->max_trials, "trial cap per stage")
-      ->check(integer_in(1, std::numeric_limits<int>::max()));
+  add_jobs_option(t1, a->jobs);
+  add_max_trials_option(t1, a->max_trials, "trial cap per stage");
   t1->add_flag("--quiet", a->quiet, "no progress line");
   t1->add_flag("--resume", a->resume,
                "reuse every stage whose folder under --out holds a finished run of the same settings "
@@ -142,7 +138,8 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
       ->excludes("--resume");
   t1->add_option("--hardware-plugin", a->hardware_plugin,
                  "run the stages this shared library builds on it (a lab's own arm, device or tracker; "
-                 "docs/hardware.md section 3b), the others on vrl's stand-ins; chains run one at a time");
+                 "docs/hardware.md section 3b), the others on vrl's stand-ins; chains run one at a time")
+      ->check(input_file("hardware plugin", true));
   add_engine_flags(t1, a->engine);
   add_view_flags(t1, a->view, "",
                  "serve a live view (prints 'view: URL'): a panel per condition, seed and stage, "

@@ -108,24 +108,20 @@ void add_sweep_command(CLI::App& app, std::vector<Command>& out) {
          "--sweep", a->file,
          "a sweep file (TOML): set = [\"key=value\", ...], a [grid] table of key = [values], "
          "[[cell]] tables with name and set")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("sweep file"));
   cmd->add_option("--config", a->config, "TOML config file every cell starts from")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("config file"));
   auto* env = cmd->add_option("--env", a->env, "the environment each cell learns on (default sim)")
                   ->check(CLI::IsMember({"sim", "virtual", "real"}));
   cmd->add_option(
          "--chain", a->chain,
          "stages in order, each continuing from the last model, e.g. sim,real (instead of --env)")
+      ->check(non_empty("name the stages, e.g. sim,real"))
       ->excludes(env);
-  cmd->add_option("--seeds", a->seeds, "seeds per cell (default 5)")->check(CLI::Range(1, 1000));
-  cmd->add_option("--first-seed", a->first_seed, "first seed")
-      ->check(integer_in(0, std::numeric_limits<int>::max() - 1000));
+  add_seed_range_options(cmd, a->seeds, a->first_seed, "seeds per cell (default 5)");
   cmd->add_option("--out", a->out, "output folder (default runs/sweep)");
-  cmd->add_option("--jobs", a->jobs,
-                  "parallel chains with --engine local (default: the CPUs this process may use)")
-      ->check(integer_in(0, 1024));
-  cmd->add_option("--max-trials", a->max_trials, "trial cap per stage (run.max_trials)")
-      ->check(integer_in(1, std::numeric_limits<int>::max()));
+  add_jobs_option(cmd, a->jobs);
+  add_max_trials_option(cmd, a->max_trials, "trial cap per stage (run.max_trials)");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->add_flag("--resume", a->resume,
                 "reuse every stage whose folder under --out holds a finished run of the same "
@@ -149,7 +145,8 @@ void add_task_command(CLI::App& app, std::vector<Command>& out) {
   auto* cmd = app.add_subcommand(
       "task", "run one chain of a study's or sweep's Slurm plan (what each array task runs)");
   cmd->add_option("--plan", a->plan, "the plan file --engine slurm wrote (OUT/slurm/N/plan.json)")
-      ->required();
+      ->required()
+      ->check(input_file("plan file", true));
   cmd->add_option("--index", a->index, "the chain's index in the plan ($SLURM_ARRAY_TASK_ID)")
       ->required()
       ->check(integer_in(0, std::numeric_limits<int>::max()));

@@ -238,6 +238,24 @@ int run_up(const UpArgs& a) {
   const std::vector<std::string> roles =
       config.run.env == experiment::EnvKind::kVirtual ? std::vector<std::string>{"robot", "device", "virtual"}
                                   : std::vector<std::string>{"robot", "tracker"};
+  // the nodes started elsewhere, checked before anything is made
+  std::map<std::string, std::string> external;
+  for (const auto& e : a.external) {
+    const auto eq = e.find('=');
+    if (eq == std::string::npos)
+      throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
+    const auto role = e.substr(0, eq);
+    if (std::find(roles.begin(), roles.end(), role) == roles.end()) {
+      throw core::InputError("--external '" + e + "': the role must be one of the " +
+                             std::string(experiment::to_string(config.run.env)) + " stage's nodes (" +
+                             fmt::format("{}", fmt::join(roles, ", ")) + ")");
+    }
+    // checked here, named: a bad one would otherwise end in the socket library's "Invalid argument"
+    if (const auto why = endpoint_problem(e.substr(eq + 1)); !why.empty()) {
+      throw core::InputError("--external " + role + ": " + why);
+    }
+    external[role] = e.substr(eq + 1);
+  }
   const std::string exe = self_exe();
   // where the nodes' logs (and keys) go
   const fs::path dir = a.out.empty()
@@ -253,19 +271,6 @@ int run_up(const UpArgs& a) {
     if (ec)
       throw core::InputError(
           fmt::format("vrl up: cannot create '{}': {}", (dir / "logs").string(), ec.message()));
-  }
-  std::map<std::string, std::string> external;
-  for (const auto& e : a.external) {
-    const auto eq = e.find('=');
-    if (eq == std::string::npos)
-      throw core::InputError("--external '" + e + "': expected ROLE=ENDPOINT");
-    const auto role = e.substr(0, eq);
-    if (std::find(roles.begin(), roles.end(), role) == roles.end()) {
-      throw core::InputError("--external '" + e + "': the role must be one of the " +
-                             std::string(experiment::to_string(config.run.env)) + " stage's nodes (" +
-                             fmt::format("{}", fmt::join(roles, ", ")) + ")");
-    }
-    external[role] = e.substr(eq + 1);
   }
   std::vector<std::string> common;
   if (!a.config.empty()) common = {"--config", a.config};
@@ -463,18 +468,19 @@ void add_up_command(CLI::App& app, std::vector<Command>& out) {
       "up", "start a local set of nodes (and, with --out, a learning run across them)");
   cmd->add_option("--env", a->env,
                   "environment: virtual (robot, device, virtual) or real (robot, tracker)");
-  cmd->add_option("--seed", a->seed, "random seed (default: the config's run.seed)");
-  cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  add_seed_option(cmd, a->seed, "random seed (default: the config's run.seed)");
+  cmd->add_option("--config", a->config, "TOML config file")->check(input_file("config file"));
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--out", a->out,
                   "run a learning run into this folder (the same files as vrl learn)");
-  cmd->add_option("--max-trials", a->max_trials, "trial cap");
+  add_max_trials_option(cmd, a->max_trials, "trial cap");
   cmd->add_option("--init", a->init,
                   "continue from this model file (transfer, as vrl learn --init)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--curve", a->curve, "encrypt and authenticate every link with fresh CURVE keys");
   cmd->add_option("--restarts", a->restarts,
-                  "restart a node that dies this many times (default 1)");
+                  "restart a node that dies this many times (default 1)")
+      ->check(integer_in(0, 100));
   cmd->add_option("--external", a->external,
                   "ROLE=ENDPOINT: use a node started elsewhere (a bridge)");
   cmd->add_flag("--quiet", a->quiet, "no status line");

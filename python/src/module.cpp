@@ -56,10 +56,7 @@ bool is_file_problem(std::string_view m) {
 
 // a config as `vrl learn` builds it: the file (if any), then the overrides in order
 experiment::Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
-  if (!path.empty() && !std::filesystem::is_regular_file(path)) {
-    // the CLI refuses a missing --config before reading it; so does the module
-    throw core::InputError(fmt::format("config file '{}' does not exist", path));
-  }
+  // the reader refuses a missing file, a folder, a FIFO or a device, saying which it is
   return experiment::load_config(path, overrides);
 }
 

@@ -24,6 +24,8 @@ DATA = SOURCE / "apps" / "cli" / "test" / "data"
     ({"env": "sim", "set": {"learner.gamma": math.nan}}, ValueError, r"key 'learner.gamma' must be finite"),
     ({"env": "sim", "config": DATA / "malformed.toml"}, ValueError, r"malformed.toml:2:[0-9]+: malformed TOML"),
     ({"env": "sim", "config": DATA / "absent.toml"}, OSError, r"config file '.*absent.toml' does not exist"),
+    ({"env": "sim", "config": "/tmp"}, OSError, r"config file '/tmp' is a folder, not a config file"),
+    ({"env": "sim", "config": "/dev/zero"}, OSError, r"config file '/dev/zero' is a character device, not a regular file"),
     ({"env": "real", "set": {"timing.physics_dt_s": 0.003}}, ValueError, r"timing"),
 ])
 def test_make_errors(kwargs, error, message):

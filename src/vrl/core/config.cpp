@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 
 namespace vrl::core {
 namespace {
@@ -212,14 +213,9 @@ std::string TomlWriter::text() const {
   return out;
 }
 
-toml::table parse_toml_file(const std::string& path) {
-  try {
-    return toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    const auto& where = e.source().begin;
-    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", path, where.line, where.column,
-                                 e.description()));
-  }
+toml::table parse_toml_file(const std::string& path, const std::string& what) {
+  // read whole first: a FIFO, a device or a folder is refused, never read as an empty table
+  return parse_toml_text(read_input_file(path, what, 16u << 20), path);
 }
 
 toml::table parse_toml_text(std::string_view text, const std::string& source) {

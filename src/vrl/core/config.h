@@ -126,8 +126,9 @@ class TomlWriter {
   toml::table root_;
 };
 
-/// Parses a TOML file; throws InputError with the file name, line and column on a syntax error.
-toml::table parse_toml_file(const std::string& path);
+/// Parses a TOML file, a `what` in messages, read whole (core::read_input_file: a FIFO, device or
+/// folder is refused); throws InputError with the file name, line and column on a syntax error.
+toml::table parse_toml_file(const std::string& path, const std::string& what = "config file");
 /// The same for TOML text; `source` names it in messages.
 toml::table parse_toml_text(std::string_view text, const std::string& source);
 

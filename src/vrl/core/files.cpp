@@ -47,6 +47,76 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   throw InputError(fmt::format("writing '{}' failed: {}", path.string(), why));
 }
 
+namespace {
+std::string kind_of(mode_t m) {
+  if (S_ISDIR(m)) return "a folder";
+  if (S_ISFIFO(m)) return "a FIFO";
+  if (S_ISSOCK(m)) return "a socket";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISBLK(m)) return "a block device";
+  return "not a regular file";
+}
+
+std::string problem_of(const struct stat& st, const std::string& what) {
+  if (S_ISREG(st.st_mode)) return "";
+  if (S_ISDIR(st.st_mode)) return "is a folder, not a " + what;
+  return fmt::format("is {}, not a regular file: a {} is read from a regular file", kind_of(st.st_mode), what);
+}
+}  // namespace
+
+std::string input_file_problem(const std::string& path, const std::string& what) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    return errno == ENOENT || errno == ENOTDIR ? "does not exist" : std::string("cannot open: ") + std::strerror(errno);
+  }
+  return problem_of(st, what);
+}
+
+std::string read_input_file(const std::string& path, const std::string& what, std::size_t max_bytes) {
+  const auto fail = [&](const std::string& why) { return InputError(fmt::format("{} '{}' {}", what, path, why)); };
+  if (path.empty()) throw InputError(fmt::format("{}: the path is empty", what));
+  // O_NONBLOCK: opening a FIFO with no writer would wait for one; what it is is asked after
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT || errno == ENOTDIR) throw fail("does not exist");
+    throw fail(std::string("cannot open it: ") + std::strerror(errno));
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd);
+    throw fail("cannot open it: " + why);
+  }
+  if (const auto p = problem_of(st, what); !p.empty()) {
+    ::close(fd);
+    throw fail(p);
+  }
+  if (static_cast<std::uintmax_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw fail(fmt::format("is implausibly large ({} bytes; at most {})", st.st_size, max_bytes));
+  }
+  std::string text(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t at = 0;
+  while (true) {
+    if (at == text.size()) {
+      if (text.size() >= max_bytes) break;
+      text.resize(std::min(max_bytes, text.size() + 4096));  // a file that grew meanwhile
+    }
+    const ssize_t r = ::read(fd, text.data() + at, text.size() - at);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw fail("cannot be read: " + why);
+    }
+    if (r == 0) break;
+    at += static_cast<std::size_t>(r);
+  }
+  ::close(fd);
+  text.resize(at);
+  return text;
+}
+
 FolderLock& FolderLock::operator=(FolderLock&& o) noexcept {
   if (this != &o) {
     release();

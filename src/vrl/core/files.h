@@ -15,6 +15,16 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 /// False, with errno set, when a write fails.
 bool write_all(int fd, const char* data, std::size_t n);
 
+/// The whole of the regular file `path`, a `what` ("config file"): opened without blocking (a
+/// FIFO never holds the command in open()), and refused, naming the path and what it is, when
+/// it does not exist, is a folder, a device, pipe or socket, or is larger than `max_bytes`.
+/// Throws core::InputError.
+std::string read_input_file(const std::string& path, const std::string& what, std::size_t max_bytes = 64u << 20);
+
+/// Why `path` cannot be a `what` read as a whole file ("is a folder, not a config file", "is
+/// not a regular file (a FIFO) ..."), or "" for a regular file; "does not exist" for no file.
+std::string input_file_problem(const std::string& path, const std::string& what);
+
 /// The file in a folder that says which process writes there (kFolderLockFile: ".vrl-lock").
 inline constexpr const char* kFolderLockFile = ".vrl-lock";
 

@@ -21,6 +21,7 @@
 
 #include "vrl/core/check.h"
 #include "vrl/core/cpus.h"
+#include "vrl/core/files.h"
 #include "vrl/experiment/figures.h"
 #include "vrl/experiment/provenance.h"
 #include "vrl/learning/model_file.h"
@@ -518,9 +519,10 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
                   const std::atomic<bool>* stop_now, const std::string& command_line) {
   nlohmann::json plan;
   try {
-    std::ifstream f(plan_path);
-    if (!f) throw core::InputError(fmt::format("task: cannot open the plan '{}'", plan_path));
-    plan = nlohmann::json::parse(f);
+    // read whole first: a FIFO or a device is refused, never waited on
+    plan = nlohmann::json::parse(core::read_input_file(plan_path, "plan file"));
+  } catch (const core::InputError& e) {
+    throw core::InputError(std::string("task: ") + e.what());
   } catch (const nlohmann::json::exception& e) {
     throw core::InputError(
         fmt::format("task: the plan '{}' is not a vrl plan: {}", plan_path, e.what()));

@@ -12,7 +12,11 @@
 #include <set>
 #include <sstream>
 
+#include <cstdint>
+#include <limits>
+
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 #include "vrl/experiment/figures.h"
 #include "vrl/experiment/provenance.h"
 
@@ -180,7 +184,8 @@ void add_sweep_set(SweepSpec& spec, const std::string& argument) {
 void read_sweep_file(const std::string& path, SweepSpec& spec) {
   toml::table t;
   try {
-    t = toml::parse_file(path);
+    // read whole first: a FIFO, a device or a folder is refused, not read as an empty grid
+    t = toml::parse(core::read_input_file(path, "sweep file"), path);
   } catch (const toml::parse_error& e) {
     throw core::InputError(
         fmt::format("sweep file '{}': {} (line {})", path, e.description(), e.source().begin.line));
