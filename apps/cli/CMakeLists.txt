@@ -64,6 +64,9 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.shared.node_port_negative COMMAND ${expect} --rc 2 "--port: must be in \\[0, 65535\\] \\(got -5\\)" $<TARGET_FILE:vrl> node robot --port -5)
   add_test(NAME cli.shared.node_port_huge COMMAND ${expect} --rc 2 "--port: must be in \\[0, 65535\\] \\(got 99999\\)" $<TARGET_FILE:vrl> node robot --port 99999)
   add_test(NAME cli.shared.sweep_seeds_zero COMMAND ${expect} --rc 2 "--seeds: must be in \\[1, 1000\\] \\(got 0\\)" $<TARGET_FILE:vrl> sweep --seeds 0 --out ${out}/sh8)
+  # a large sweep says how large it is and runs only with --yes or a --max-cells above its size
+  add_test(NAME cli.sweep_too_large COMMAND ${expect} --rc 2 "sweep: the grid has 10000 cells, more than --max-cells 1000: pass --yes" $<TARGET_FILE:vrl> sweep --set learner.alpha=1,2,3,4,5,6,7,8,9,10 --set learner.beta=1,2,3,4,5,6,7,8,9,10 --set learner.gamma=1,2,3,4,5,6,7,8,9,10 --set learner.lambda=1,2,3,4,5,6,7,8,9,10 --out ${out}/sw1)
+  add_test(NAME cli.sweep_seed COMMAND ${expect} --rc 2 "sweep: the grid sets run.seed" $<TARGET_FILE:vrl> sweep --set run.seed=1,2 --out ${out}/sw2)
   # a node's endpoint is checked and named, not left to the socket library's "Invalid argument"
   add_test(NAME cli.external_garbage COMMAND ${expect} --rc 2 "--external device: 'garbage' is not an endpoint: expected tcp://HOST:PORT" $<TARGET_FILE:vrl> up --external device=garbage --out ${out}/ep1)
   add_test(NAME cli.external_bad_port COMMAND ${expect} --rc 2 "--external device: 'tcp://127.0.0.1:0' is not an endpoint: its port '0' is not in \\[1, 65535\\]" $<TARGET_FILE:vrl> up --external device=tcp://127.0.0.1:0 --out ${out}/ep2)

@@ -31,6 +31,8 @@ struct SweepArgs {
   bool quiet = false;
   bool resume = false;
   bool force = false;
+  bool yes = false;
+  std::int64_t max_cells = 1000;
   EngineFlags engine;
 };
 
@@ -52,6 +54,13 @@ int run_sweep_command(const SweepArgs& a) {
   opt.first_seed = a.first_seed;
   opt.resume = a.resume;
   opt.force = a.force;
+  // the grid's size before anything is made of it: a large one only when asked for
+  const auto n_cells = experiment::sweep_size(spec);
+  std::printf("sweep: %llu cells x %d seeds x %zu stages\n", static_cast<unsigned long long>(n_cells), a.seeds,
+              opt.stages.size());
+  std::fflush(stdout);
+  opt.max_cells = a.yes ? 0 : static_cast<std::uint64_t>(a.max_cells);
+  experiment::check_sweep_size(spec, opt.max_cells);
   const auto cells = experiment::sweep_cells(spec);
   StudyProgress progress(static_cast<int>(cells.size() * opt.stages.size()) * a.seeds, a.quiet,
                          "sweep");
@@ -122,6 +131,9 @@ void add_sweep_command(CLI::App& app, std::vector<Command>& out) {
   cmd->add_option("--out", a->out, "output folder (default runs/sweep)");
   add_jobs_option(cmd, a->jobs);
   add_max_trials_option(cmd, a->max_trials, "trial cap per stage (run.max_trials)");
+  cmd->add_option("--max-cells", a->max_cells, "refuse a grid of more cells than this (default 1000)")
+      ->check(integer_in(1, static_cast<std::int64_t>(experiment::kMaxSweepCells)));
+  cmd->add_flag("--yes", a->yes, "run a grid of any size (up to 10^7 cells), past --max-cells");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->add_flag("--resume", a->resume,
                 "reuse every stage whose folder under --out holds a finished run of the same "

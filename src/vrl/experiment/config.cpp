@@ -52,6 +52,14 @@ void validate(const Config& c) {
   core::require(std::abs(c.reward.alive) <= 100.0, "reward.alive", "in [-100, 100]", c.reward.alive);
   core::require(std::abs(c.reward.failure) <= 100.0, "reward.failure", "in [-100, 100]", c.reward.failure);
   learning::validate(c.learner);
+  // periods a robot and its simulation can keep (the net tests' 20 µs physics step the shortest);
+  // a 1e-308 s step would be accepted by "> 0" and never end a trial
+  core::require(c.timing.physics_dt_s >= 1e-5 && c.timing.physics_dt_s <= 0.01, "timing.physics_dt_s",
+                "in [1e-05, 0.01] s", c.timing.physics_dt_s);
+  core::require(c.timing.control_dt_s >= 1e-3 && c.timing.control_dt_s <= 1.0, "timing.control_dt_s",
+                "in [0.001, 1] s", c.timing.control_dt_s);
+  core::require(c.timing.decision_dt_s >= 1e-3 && c.timing.decision_dt_s <= 10.0, "timing.decision_dt_s",
+                "in [0.001, 10] s", c.timing.decision_dt_s);
   envs::validate(c.task, c.timing);
   envs::validate(c.hardware, c.timing);
 }

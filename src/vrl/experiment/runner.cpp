@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -515,6 +517,17 @@ RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& o
   return opt.engine == Engine::slurm ? run_slurm(chains, opt) : run_local(chains, opt);
 }
 
+namespace {
+// a chain's name as the runner makes them (a condition's, or a sweep cell's): one folder name
+bool is_chain_name(const std::string& s) {
+  if (s.empty() || s == "." || s == ".." || s.size() > 200) return false;
+  return std::all_of(s.begin(), s.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' ||
+           ch == '_' || ch == '+' || ch == '-' || ch == '=';
+  });
+}
+}  // namespace
+
 int run_plan_task(const std::string& plan_path, int index, const std::atomic<bool>* stop,
                   const std::atomic<bool>* stop_now, const std::string& command_line) {
   nlohmann::json plan;
@@ -539,8 +552,22 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
   const auto& jc = plan["chains"][static_cast<std::size_t>(index)];
   Chain chain;
   try {
+    // read as any input: the plan names the folders the task writes
     chain.name = jc.at("name").get<std::string>();
-    chain.seed = jc.at("seed").get<int>();
+    if (!is_chain_name(chain.name)) {
+      throw core::InputError(fmt::format("task: chain {} of '{}' has the name '{}': a chain's name is one folder "
+                                         "name of letters, digits and ._+-=",
+                                         index, plan_path, chain.name));
+    }
+    const auto& js = jc.at("seed");
+    const bool seed_ok = (js.is_number_unsigned() && js.get<std::uint64_t>() <= std::numeric_limits<int>::max()) ||
+                         (js.is_number_integer() && !js.is_number_unsigned() && js.get<std::int64_t>() >= 0 &&
+                          js.get<std::int64_t>() <= std::numeric_limits<int>::max());
+    if (!seed_ok) {
+      throw core::InputError(fmt::format("task: chain {} of '{}' has the seed {}: a seed is a whole number in [0, {}]",
+                                         index, plan_path, js.dump(), std::numeric_limits<int>::max()));
+    }
+    chain.seed = js.get<int>();
     for (const auto& name : jc.at("stages").get<std::vector<std::string>>()) {
       const auto stage = find_env_kind(name);
       if (!stage) {
@@ -551,6 +578,9 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
       }
       chain.stages.push_back(*stage);
     }
+    if (chain.stages.empty()) {
+      throw core::InputError(fmt::format("task: chain {} of '{}' has no stages", index, plan_path));
+    }
     // the config travels as TOML, read back as a config file is
     chain.config = config_from_text(jc.at("config").get<std::string>(),
                                     fmt::format("{} (chain {}'s config)", plan_path, index));
@@ -559,6 +589,10 @@ int run_plan_task(const std::string& plan_path, int index, const std::atomic<boo
         fmt::format("task: chain {} of '{}' is malformed: {}", index, plan_path, e.what()));
   }
   RunnerOptions opt;
+  if (plan.contains("root") && (!plan["root"].is_string() || plan["root"].get<std::string>().empty())) {
+    throw core::InputError(fmt::format("task: the plan '{}' has the root {}: expected a folder's path",
+                                       plan_path, plan["root"].dump()));
+  }
   opt.out_dir =
       plan.value("root", fs::path(plan_path).parent_path().parent_path().parent_path().string());
   opt.jobs = 1;

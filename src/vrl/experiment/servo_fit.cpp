@@ -48,6 +48,9 @@ bool parse_row(std::string_view line, std::array<double, 4>& v) {
   return true;
 }
 
+// no arm's hand is farther from its home than this: a trace's position beyond it is not one
+constexpr double kMaxHandM = 10.0;
+
 // the largest bandwidth the run's physics step integrates accurately (physics::validate)
 double bandwidth_limit_hz(double physics_dt_s) { return 0.05 / physics_dt_s; }
 
@@ -405,6 +408,13 @@ ServoTrace read_servo_trace(const fs::path& run_dir, const ServoFitOptions& o) {
                                           "{:.3f} s (control period {} s): not one trial's consecutive periods",
                                           n, v[0], want, dt));
     }
+    for (const int k : {1, 2}) {
+      if (std::abs(v[static_cast<std::size_t>(k)]) > kMaxHandM) {
+        trace_error(trace_file, fmt::format("line {}: {} = {} m is not a hand position (at most {} m from home)", n,
+                                            k == 1 ? "x_command_m" : "x_measured_m", v[static_cast<std::size_t>(k)],
+                                            kMaxHandM));
+      }
+    }
     x_cmd.push_back(v[1]);
     t.measured_m.push_back(v[2]);
   }
@@ -439,6 +449,16 @@ ServoFit fit_servo(const ServoTrace& trace, const ServoFitOptions& o) {
   }
   VRL_CHECK(trace.commands.size() == trace.measured_m.size());
   if (trace.commands.empty()) throw core::InputError("fit-servo: the trace holds no samples");
+  for (std::size_t i = 0; i < trace.commands.size(); ++i) {
+    const auto& c = trace.commands[i];
+    const double m = trace.measured_m[i];
+    if (!std::isfinite(c.x_m) || !std::isfinite(c.xdot_m_s) || !std::isfinite(m) || std::abs(c.x_m) > kMaxHandM ||
+        std::abs(m) > kMaxHandM) {
+      throw core::InputError(fmt::format("fit-servo: sample {} of the trace is not a hand's (set point {} m at {} m/s, "
+                                         "measured {} m; at most {} m from home)",
+                                         i + 1, c.x_m, c.xdot_m_s, m, kMaxHandM));
+    }
+  }
   const double h = trace.config.timing.physics_dt_s;
   const double limit = bandwidth_limit_hz(h);
   const Range r{o.bandwidth_min_hz, o.bandwidth_max_hz == 0.0 ? limit : o.bandwidth_max_hz, o.damping_min,
@@ -535,6 +555,18 @@ ServoFit fit_servo(const ServoTrace& trace, const ServoFitOptions& o) {
   if (near(fit.servo.damping_ratio, r.z_max)) fit.at_bounds.push_back(fmt::format("servo.damping_ratio (upper bound {})", r.z_max));
   if (r.delay_max > 0 && delay == r.delay_max) {
     fit.at_bounds.push_back(fmt::format("servo.command_delay_s (upper bound {} s)", r.delay_max * h));
+  }
+  // a fit is written only when every number of it is one
+  for (const auto& [name, v] : {std::pair<const char*, double>{"the bandwidth", fit.servo.bandwidth_hz},
+                                {"the damping ratio", fit.servo.damping_ratio},
+                                {"the RMS residual", fit.rms_residual_m}}) {
+    if (!std::isfinite(v)) {
+      throw core::InputError(fmt::format("fit-servo: the fit failed: {} came out {}; nothing was written", name, v));
+    }
+  }
+  if (fit.rms_residual_m > kMaxHandM) {
+    throw core::InputError(fmt::format("fit-servo: the fit failed: an RMS residual of {} m is no fit; nothing was "
+                                       "written", fit.rms_residual_m));
   }
   return fit;
 }

@@ -265,7 +265,68 @@ void read_sweep_file(const std::string& path, SweepSpec& spec) {
   }
 }
 
+namespace {
+// the key of "key=value", without the spaces around it
+std::string key_of(const std::string& kv) {
+  std::string k = kv.substr(0, kv.find('='));
+  const auto b = k.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return k.substr(b, k.find_last_not_of(" \t") - b + 1);
+}
+}  // namespace
+
+std::uint64_t sweep_size(const SweepSpec& spec) {
+  std::uint64_t n = spec.axes.empty() ? 0 : 1;
+  for (const auto& a : spec.axes) {
+    const std::uint64_t k = a.values.size();
+    n = (k != 0 && n > std::numeric_limits<std::uint64_t>::max() / k) ? std::numeric_limits<std::uint64_t>::max()
+                                                                      : n * k;
+  }
+  const std::uint64_t named = spec.cells.size();
+  n = n > std::numeric_limits<std::uint64_t>::max() - named ? std::numeric_limits<std::uint64_t>::max() : n + named;
+  return n == 0 ? 1 : n;
+}
+
+void check_sweep_size(const SweepSpec& spec, std::uint64_t max_cells) {
+  const auto n = sweep_size(spec);
+  if (n > kMaxSweepCells) {
+    throw core::InputError(fmt::format("sweep: the grid has {} cells, more than one sweep runs ({}); split it",
+                                       n == std::numeric_limits<std::uint64_t>::max() ? std::string("over 1.8e19")
+                                                                                      : std::to_string(n),
+                                       kMaxSweepCells));
+  }
+  if (max_cells > 0 && n > max_cells) {
+    throw core::InputError(fmt::format("sweep: the grid has {} cells, more than --max-cells {}: pass --yes to run "
+                                       "them all, or --max-cells {}",
+                                       n, max_cells, n));
+  }
+}
+
 std::vector<SweepCell> sweep_cells(const SweepSpec& spec) {
+  check_sweep_size(spec, 0);
+  // the seed is the runner's (--seeds, --first-seed): a cell's own run.seed would be replaced
+  // by it, and the cell mislabelled
+  const auto refuse_seed = [](const std::string& key, const std::string& where) {
+    if (key == "run.seed") {
+      throw core::InputError(fmt::format("sweep: {} sets run.seed, which every cell runs over: seeds are "
+                                         "--seeds and --first-seed", where));
+    }
+  };
+  for (const auto& a : spec.axes) refuse_seed(key_of(a.key + "="), "the grid");
+  for (const auto& s : spec.sets) refuse_seed(key_of(s), fmt::format("the setting '{}'", s));
+  for (const auto& c : spec.cells) {
+    for (const auto& s : c.sets) refuse_seed(key_of(s), fmt::format("cell '{}'", c.name));
+  }
+  // a swept key set for every cell too would be one value or the other, silently
+  for (const auto& a : spec.axes) {
+    for (const auto& s : spec.sets) {
+      if (key_of(s) == key_of(a.key + "=")) {
+        throw core::InputError(fmt::format("sweep: {} is swept and also set for every cell ('{}'): keep one of "
+                                           "them (--max-trials sets run.max_trials)",
+                                           key_of(s), s));
+      }
+    }
+  }
   std::vector<SweepCell> cells;
   if (!spec.axes.empty()) {
     std::vector<std::size_t> idx(spec.axes.size(), 0);
@@ -324,6 +385,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   if (opt.stages.empty()) throw core::InputError("sweep: the chain has no stage");
   if (opt.resume && opt.force)
     throw core::InputError("sweep: --resume and --force exclude each other");
+  check_sweep_size(spec, opt.max_cells);
   const auto cells = sweep_cells(spec);
   // every cell's settings are read and checked before anything runs or is written
   std::vector<Config> configs;

@@ -3,6 +3,7 @@
 // paper's study, with a table of trials per cell (CSV, JSON, Markdown) and a figure.
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -44,7 +45,20 @@ void read_sweep_file(const std::string& path, SweepSpec& spec);
 /// The cells to run: every combination of the axes, then the named cells; one cell "base"
 /// when there are neither. A grid cell's name is its settings, "key=value_key=value", with
 /// characters other than letters, digits and ._+-= replaced by '_'.
+/// Refuses (core::InputError) a sweep that sets run.seed anywhere (seeds are the runner's:
+/// --seeds, --first-seed), a swept key that is also set for every cell, and a grid past
+/// kMaxSweepCells.
 std::vector<SweepCell> sweep_cells(const SweepSpec& spec);
+
+/// The most cells one sweep runs, --yes or not.
+inline constexpr std::uint64_t kMaxSweepCells = 10'000'000;
+
+/// The number of cells sweep_cells makes, computed without making them (saturating).
+std::uint64_t sweep_size(const SweepSpec& spec);
+
+/// Throws core::InputError, saying how large the grid is, when it has more than `max_cells`
+/// cells (0: no limit but kMaxSweepCells).
+void check_sweep_size(const SweepSpec& spec, std::uint64_t max_cells);
 
 /// The chain of stages "sim,real": names separated by commas. Throws core::InputError naming a
 /// stage that is not sim, virtual or real.
@@ -58,6 +72,7 @@ struct SweepOptions {
   int first_seed = 1;
   bool resume = false;
   bool force = false;
+  std::uint64_t max_cells = 0;  ///< refuse a larger grid (check_sweep_size); 0: no limit
   RunnerOptions runner;  ///< engine, jobs, stop, hooks; its out_dir and resume are set from here
 };
 

@@ -78,6 +78,15 @@ TEST(Config, BadInputNamesTheProblem) {
               ThrowsMessage<core::InputError>(HasSubstr("run.env must be \"sim\", \"virtual\" or \"real\"")));
   EXPECT_THAT([] { load_config("", {"timing.decision_dt_s=0.05"}); },
               ThrowsMessage<core::InputError>(HasSubstr("must be a whole number of timing.control_dt_s")));
+  // a period far outside what a robot or its simulation keeps is refused, not only one <= 0
+  EXPECT_THAT([] { load_config("", {"timing.physics_dt_s=1e-308"}); },
+              ThrowsMessage<core::InputError>(HasSubstr("timing.physics_dt_s must be in [1e-05, 0.01] s (got 1e-308)")));
+  EXPECT_THAT([] { load_config("", {"timing.physics_dt_s=0.05"}); },
+              ThrowsMessage<core::InputError>(HasSubstr("timing.physics_dt_s must be in [1e-05, 0.01] s (got 0.05)")));
+  EXPECT_THAT([] { load_config("", {"timing.control_dt_s=1e-6", "timing.physics_dt_s=1e-6"}); },
+              ThrowsMessage<core::InputError>(HasSubstr("timing.physics_dt_s must be in")));
+  EXPECT_THAT([] { load_config("", {"timing.decision_dt_s=1e-4"}); },
+              ThrowsMessage<core::InputError>(HasSubstr("timing.decision_dt_s must be in [0.001, 10] s (got 0.0001)")));
   EXPECT_THAT([] { load_config(write_temp("m.toml", "[run\nseed = 1\n"), {}); },
               ThrowsMessage<core::InputError>(HasSubstr("m.toml:1:")));
 }

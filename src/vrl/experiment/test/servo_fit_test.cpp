@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <ostream>
 #include <string>
 
@@ -216,6 +217,27 @@ TEST(FitServoInput, GarbledTrace) {
   const auto columns = run_folder("columns", "t_s,x_command_m,x_measured_m,theta_deg\n0.02,0,0,0,7\n");
   EXPECT_THAT(error_of(columns), HasSubstr("line 2: expected 4"));
   for (const auto& d : {header, row, nan, columns}) fs::remove_all(d);
+}
+
+// a number is not enough: a hand 1e300 m from home is no measurement, and no fit is made of it
+TEST(FitServoInput, ImplausiblePositions) {
+  std::string text = trace_text(200);
+  const auto at = text.find("0.10,");
+  const auto eol = text.find('\n', at);
+  text.replace(at, eol - at, "0.10,0.001,1e300,0.00000");
+  const auto dir = run_folder("far", text);
+  EXPECT_THAT(error_of(dir), HasSubstr("trace.csv': line 6: x_measured_m = 1e+300 m is not a hand position (at most "
+                                       "10 m from home)"));
+  // a trace made in memory is checked by the fit itself
+  const auto good = run_folder("far-good", trace_text(200));
+  auto t = read_servo_trace(good, {});
+  t.measured_m[7] = 1e300;
+  EXPECT_THAT([&] { fit_servo(t, {}); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("fit-servo: sample 8 of the trace is not a hand's")));
+  t.measured_m[7] = std::numeric_limits<double>::infinity();
+  EXPECT_THAT([&] { fit_servo(t, {}); },
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("sample 8 of the trace is not a hand's")));
+  for (const auto& d : {dir, good}) fs::remove_all(d);
 }
 
 TEST(FitServoInput, TimesNotOneTrialsPeriods) {

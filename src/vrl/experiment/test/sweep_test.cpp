@@ -197,5 +197,82 @@ TEST(Sweep, RunsEveryCellAndSeedAndTabulatesThem) {
   fs::remove_all(dir);
 }
 
+// a plan file is read as any input: a chain's name and seed are checked before anything is
+// written, so a name cannot reach out of the plan's root and a seed is never wrapped
+TEST(Sweep, APlanTaskChecksItsChainsNameAndSeed) {
+  const auto root = fresh_dir("plan");
+  const auto sub = root / "slurm" / "1";
+  fs::create_directories(sub / "status");
+  const auto config = to_toml(load_config("", {"run.max_trials=1"}));
+  const auto task_with = [&](const nlohmann::json& name, const nlohmann::json& seed) {
+    nlohmann::json plan = {{"format", "vrl-plan/1"}, {"root", root.string()}};
+    plan["chains"] = nlohmann::json::array();
+    plan["chains"].push_back({{"name", name}, {"seed", seed}, {"stages", {"sim"}}, {"config", config}});
+    std::ofstream(sub / "plan.json") << plan.dump(1);
+    return [&sub] { return run_plan_task((sub / "plan.json").string(), 0, nullptr, nullptr, ""); };
+  };
+  expect_input_error(task_with("../../../../escaped", 1), "has the name '../../../../escaped'");
+  expect_input_error(task_with("..", 1), "has the name '..'");
+  expect_input_error(task_with("a/b", 1), "has the name 'a/b'");
+  expect_input_error(task_with("", 1), "has the name ''");
+  expect_input_error(task_with("ok", -5), "has the seed -5: a seed is a whole number in [0, 2147483647]");
+  expect_input_error(task_with("ok", 1180591620717411303424.0), "has the seed ");
+  expect_input_error(task_with("ok", 2147483648LL), "has the seed 2147483648");
+  expect_input_error(task_with("ok", 1.5), "has the seed 1.5");
+  EXPECT_FALSE(fs::exists(root / "runs"));
+  EXPECT_FALSE(fs::exists(root.parent_path().parent_path() / "escaped"));
+  EXPECT_FALSE(fs::exists(sub / "status" / "0"));
+  // a good one runs
+  EXPECT_EQ(task_with("ok", 3)(), 0);
+  EXPECT_TRUE(fs::exists(root / "runs/ok/seed3/sim/summary.json"));
+  fs::remove_all(root);
+}
+
+// a grid's size is known before any cell is made: a large one runs only when asked for
+TEST(Sweep, ALargeGridIsRefusedUnlessAskedFor) {
+  SweepSpec s;
+  for (const char* k : {"learner.alpha", "learner.beta", "learner.gamma", "learner.lambda", "learner.tau", "learner.u_max_m"}) {
+    add_sweep_set(s, std::string(k) + "=1,2,3,4,5,6,7,8,9,10");
+  }
+  EXPECT_EQ(sweep_size(s), 1000000u);
+  expect_input_error([&] { check_sweep_size(s, 1000); },
+                     "sweep: the grid has 1000000 cells, more than --max-cells 1000: pass --yes");
+  check_sweep_size(s, 0);
+  check_sweep_size(s, 1000000);
+  const auto dir = fresh_dir("sweep-large");
+  SweepOptions o;
+  o.out_dir = dir.string();
+  o.max_cells = 1000;
+  expect_input_error([&] { run_sweep(s, o); }, "the grid has 1000000 cells");
+  EXPECT_FALSE(fs::exists(dir));
+  SweepSpec huge;
+  for (int i = 0; i < 12; ++i) add_sweep_set(huge, fmt::format("k{}=1,2,3,4,5,6,7,8,9,10", i));
+  expect_input_error([&] { check_sweep_size(huge, 0); }, "more than one sweep runs (10000000)");
+  expect_input_error([&] { sweep_cells(huge); }, "more than one sweep runs");
+  EXPECT_EQ(sweep_size(SweepSpec{}), 1u);
+}
+
+// the seed is the runner's, and a swept key is not also set for every cell
+TEST(Sweep, TheSeedIsNotSweptAndASweptKeyIsNotAlsoSet) {
+  SweepSpec seed;
+  add_sweep_set(seed, "run.seed=1,2");
+  expect_input_error([&] { sweep_cells(seed); }, "sets run.seed, which every cell runs over: seeds are --seeds");
+  SweepSpec set_seed;
+  add_sweep_set(set_seed, "run.seed=3");
+  expect_input_error([&] { sweep_cells(set_seed); }, "the setting 'run.seed=3' sets run.seed");
+  SweepSpec cell_seed;
+  cell_seed.cells.push_back({"c", {"run.seed=4"}});
+  expect_input_error([&] { sweep_cells(cell_seed); }, "cell 'c' sets run.seed");
+  SweepSpec both;
+  add_sweep_set(both, "learner.gamma=0.9,0.99");
+  add_sweep_set(both, "learner.gamma=0.95");
+  expect_input_error([&] { sweep_cells(both); },
+                     "learner.gamma is swept and also set for every cell ('learner.gamma=0.95')");
+  SweepSpec fine;
+  add_sweep_set(fine, "learner.gamma=0.9,0.99");
+  add_sweep_set(fine, "learner.alpha=0.5");
+  EXPECT_EQ(sweep_cells(fine).size(), 2u);
+}
+
 }  // namespace
 }  // namespace vrl::experiment
