@@ -77,7 +77,7 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.init_folder COMMAND ${expect} --rc 2 "model file '/tmp': is a folder, not a model file" $<TARGET_FILE:vrl> learn --init /tmp --out ${out}/s)
   add_test(NAME cli.init_device COMMAND ${expect} --rc 2 "model file '/dev/zero': not a regular file" $<TARGET_FILE:vrl> learn --init /dev/zero --out ${out}/t)
   # a run folder's files: one run per folder, checked writes, keys never overwritten
-  foreach(_case learn_out_reuse learn_disk_full learn_concurrent study_out_reuse study_disk_full study_concurrent keygen up_reused_out up_disk_full)
+  foreach(_case learn_out_reuse learn_disk_full record_disk_full learn_concurrent study_out_reuse study_disk_full study_concurrent keygen up_reused_out up_disk_full)
     add_test(NAME cli.run_files.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run_files.sh ${_case} $<TARGET_FILE:vrl>)
     set_tests_properties(cli.run_files.${_case} PROPERTIES TIMEOUT 120)
   endforeach()

@@ -94,8 +94,9 @@ int run_sweep_command(const SweepArgs& a) {
   for (const auto& c : table["cells"]) {
     const auto& st = c["stages"].back();
     std::printf("  %-40s median %s  range %s to %s  (%d of %d met the stop rule)\n",
-                c["name"].get<std::string>().c_str(), st["median"].dump().c_str(),
-                st["min"].dump().c_str(), st["max"].dump().c_str(), st["n_reached"].get<int>(),
+                c["name"].get<std::string>().c_str(), experiment::count_text(st["median"]).c_str(),
+                experiment::count_text(st["min"]).c_str(), experiment::count_text(st["max"]).c_str(),
+                st["n_reached"].get<int>(),
                 a.seeds);
   }
   std::printf("summary: %s/index.md\n", a.out.c_str());

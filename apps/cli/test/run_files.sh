@@ -103,6 +103,17 @@ up_disk_full)
   grep -q "vrl: error: the learner ended with exit code 2 and .*learner.log holds no reason" <<<"$err" || fail "message: $err"
   [ ! -e "$d/summary.json" ] || fail "a summary.json after failed writes"
   ;;
+record_disk_full)
+  # --record on a full disk: the error names replay.csv and why; it keeps whole rows (vrl view reads it)
+  d=$tmp/rec
+  run limited 64 "$vrl" learn --max-trials 3000 --quiet --record --record-every 1 --out "$d"
+  [ $rc -eq 2 ] || fail "expected exit 2 when a write fails, got $rc: $err"
+  grep -q "vrl: error: writing '$d/replay.csv' failed: File too large; it keeps the complete rows before" <<<"$err" ||
+    fail "message: $err"
+  [ -z "$(tail -c 1 "$d/replay.csv")" ] || fail "replay.csv ends inside a row: $(tail -c 40 "$d/replay.csv")"
+  awk -F, 'NF != 5 { bad = 1; print "bad row " NR ": " $0 } END { exit bad }' "$d/replay.csv" || fail "a broken row"
+  [ "$(wc -l <"$d/replay.csv")" -gt 100 ] || fail "no trial recorded before the disk was full"
+  ;;
 learn_concurrent)
   # two runs into one empty folder at once: the second is refused, naming the first's pid
   d=$tmp/run

@@ -47,6 +47,34 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   throw InputError(fmt::format("writing '{}' failed: {}", path.string(), why));
 }
 
+RowFile::RowFile(std::filesystem::path path) : path_(std::move(path)) {
+  fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw InputError(fmt::format("cannot write '{}': {}", path_.string(), std::strerror(errno)));
+}
+
+RowFile::~RowFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void RowFile::append(const std::string& rows) {
+  if (write_all(fd_, rows.data(), rows.size())) {
+    size_ += static_cast<long long>(rows.size());
+    return;
+  }
+  const std::string why = std::strerror(errno);
+  const bool cut = ::ftruncate(fd_, static_cast<off_t>(size_)) == 0;
+  throw InputError(fmt::format("writing '{}' failed: {}{}", path_.string(), why,
+                               cut ? "; it keeps the complete rows before" : ""));
+}
+
+void RowFile::close() {
+  const int fd = fd_;
+  fd_ = -1;
+  if (fd >= 0 && ::close(fd) != 0) {
+    throw InputError(fmt::format("writing '{}' failed: {}", path_.string(), std::strerror(errno)));
+  }
+}
+
 namespace {
 std::string kind_of(mode_t m) {
   if (S_ISDIR(m)) return "a folder";

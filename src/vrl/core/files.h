@@ -15,6 +15,28 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 /// False, with errno set, when a write fails.
 bool write_all(int fd, const char* data, std::size_t n);
 
+/// A file written a row at a time (trials.csv, replay.csv): created empty, and each append()
+/// written whole or not at all. A row that cannot be written whole (a full disk) is cut off
+/// again, so that the file only ever holds complete rows; append() then throws
+/// core::InputError "writing 'PATH' failed: REASON; it keeps the complete rows before".
+class RowFile {
+ public:
+  /// Creates (or empties) `path`; throws core::InputError naming it when it cannot.
+  explicit RowFile(std::filesystem::path path);
+  RowFile(const RowFile&) = delete;
+  RowFile& operator=(const RowFile&) = delete;
+  ~RowFile();
+  void append(const std::string& rows);
+  /// Closes the file; throws core::InputError naming it when the close fails.
+  void close();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  long long size_ = 0;
+};
+
 /// The whole of the regular file `path`, a `what` ("config file"): opened without blocking (a
 /// FIFO never holds the command in open()), and refused, naming the path and what it is, when
 /// it does not exist, is a folder, a device, pipe or socket, or is larger than `max_bytes`.

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 
 #include "vrl/core/check.h"
 
@@ -79,7 +80,7 @@ std::vector<std::string> write_study_figures(const fs::path& root, const std::ve
       const std::string ext = std::string(term) == "pngcairo" ? "png" : "svg";
       // noenhanced: condition names hold underscores, which gnuplot would read as subscripts
       gp += fmt::format("set terminal {} size 1000,{} font 'sans,11' noenhanced\nset output {}\n{}\nunset output\n",
-                        term, height, gnuplot_quote((fig / (name + "." + ext)).string()), body);
+                        term, height, figure_output(fig, name, ext), body);
     }
     write_file_atomically(fig / (name + ".gp"), gp);
     made.push_back(name);
@@ -101,7 +102,10 @@ std::vector<std::string> write_study_figures(const fs::path& root, const std::ve
                                  conds.size());
   for (std::size_t i = 0; i < conds.size(); ++i) {
     const auto& c = conds[i];
-    fig8 += fmt::format("set title '{} (paper: {} trials)'\n{}set key top left\n", c.name, c.paper_trials, axes);
+    // the key beside each panel, not in it: after virtual space the curves rise at once, and a
+    // key in the top left corner covered them
+    fig8 += fmt::format("set title '{} (paper: {} trials)'\n{}set key outside right top vertical\n", c.name,
+                        c.paper_trials, axes);
     if (i + 1 == conds.size()) fig8 += "set xlabel 'trial on the real task'\n";
     fig8 += "plot " + seed_curves(root, c.name, "real", first_seed, seeds) + "\n";
   }
@@ -148,15 +152,63 @@ int run_program(const std::string& program, const std::vector<std::string>& args
   return -1;
 }
 
+std::string figure_output(const fs::path& fig_dir, const std::string& name, const std::string& ext) {
+  return gnuplot_quote((fig_dir / (name + "." + ext + ".tmp")).string());
+}
+
+namespace {
+// why `text`, a figure file in format `ext`, is not a whole one ("" when it is)
+std::string torn_figure(const std::string& text, const std::string& ext) {
+  if (text.empty()) return "it is empty";
+  if (ext == "png") {
+    static const std::string kSignature("\x89PNG\r\n\x1a\n", 8);
+    static const std::string kEnd("\0\0\0\0IEND\xae\x42\x60\x82", 12);
+    if (text.compare(0, kSignature.size(), kSignature) != 0) return "it is not a PNG";
+    if (text.size() < kSignature.size() + kEnd.size() || text.compare(text.size() - kEnd.size(), kEnd.size(), kEnd) != 0) {
+      return fmt::format("it is a PNG cut off after {} bytes", text.size());
+    }
+    return "";
+  }
+  const auto last = text.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos || last < 5 || text.compare(last - 5, 6, "</svg>") != 0) {
+    return fmt::format("it is an SVG cut off after {} bytes", text.size());
+  }
+  return "";
+}
+}  // namespace
+
 FigureRender render_figures(const fs::path& root, const std::vector<std::string>& names) {
   FigureRender out;
   out.gnuplot = on_path("gnuplot");
   if (!out.gnuplot) return out;
+  const auto dir = root / "figures";
   for (const auto& f : names) {
-    const auto dir = root / "figures";
-    if (run_program("gnuplot", {(dir / (f + ".gp")).string()}, (dir / (f + ".log")).string()) != 0) {
-      out.failed.push_back(f);
+    const int rc = run_program("gnuplot", {(dir / (f + ".gp")).string()}, (dir / (f + ".log")).string());
+    bool ok = rc == 0;
+    if (!ok) out.problems.push_back(fmt::format("gnuplot failed on {} (exit status {}; see '{}')", f, rc,
+                                                (dir / (f + ".log")).string()));
+    // gnuplot exits 0 on a write that failed (a full disk): each file is checked itself
+    for (const char* ext : {"png", "svg"}) {
+      const fs::path final_path = dir / (f + "." + ext), tmp = final_path.string() + ".tmp";
+      std::error_code ec;
+      std::string why;
+      if (!fs::is_regular_file(tmp, ec)) {
+        why = "gnuplot did not write it";
+      } else {
+        std::ifstream in(tmp, std::ios::binary);
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        why = in.bad() ? "it cannot be read back" : torn_figure(text, ext);
+      }
+      if (why.empty() && rc == 0) {
+        fs::rename(tmp, final_path, ec);
+        if (!ec) continue;
+        why = "cannot rename it into place: " + ec.message();
+      }
+      fs::remove(tmp, ec);
+      if (rc == 0) out.problems.push_back(fmt::format("writing '{}' failed: {} (a full disk?)", final_path.string(), why));
+      ok = false;
     }
+    if (!ok) out.failed.push_back(f);
   }
   return out;
 }

@@ -24,13 +24,23 @@ std::vector<std::string> write_study_figures(const std::filesystem::path& root, 
 /// (not installed), or 128 + N when signal N ended it.
 int run_program(const std::string& program, const std::vector<std::string>& args, const std::string& log_path);
 
+/// The `set output` of figure `name` in format `ext` ("png", "svg") in `fig_dir`, quoted for
+/// gnuplot: the temporary NAME.EXT.tmp, which render_figures checks and renames into place.
+std::string figure_output(const std::filesystem::path& fig_dir, const std::string& name, const std::string& ext);
+
 /// What rendering the figures did.
 struct FigureRender {
   bool gnuplot = true;              ///< false: gnuplot is not installed, nothing was rendered
   std::vector<std::string> failed;  ///< figures whose gnuplot run failed (see figures/NAME.log)
+  /// Why, one line each, naming the file: gnuplot's exit status, or a figure file it left torn
+  /// (gnuplot exits 0 when a write fails, as on a full disk).
+  std::vector<std::string> problems;
 };
 
-/// Renders every figures/NAME.gp with gnuplot, its messages in figures/NAME.log.
+/// Renders every figures/NAME.gp with gnuplot, its messages in figures/NAME.log. Each figure
+/// file is written whole or not at all: gnuplot writes NAME.EXT.tmp (figure_output), which is
+/// renamed to NAME.EXT only when it is a whole PNG (its IEND chunk last) or SVG (</svg> last);
+/// a torn one is removed and named in `problems`, and an older figure is left as it was.
 FigureRender render_figures(const std::filesystem::path& root, const std::vector<std::string>& names);
 
 }  // namespace vrl::experiment

@@ -30,10 +30,6 @@ namespace vrl::experiment {
 namespace fs = std::filesystem;
 namespace {
 
-using core::write_all;
-
-std::string os_error() { return std::strerror(errno); }
-
 void prepare_out_dir(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -47,40 +43,9 @@ void prepare_out_dir(const fs::path& dir) {
   fs::remove(probe, ec);
 }
 
-// trials.csv, a row at a time as each trial ends: a row that cannot be written whole is cut off
-// again, so that after a full disk the file still holds only complete rows
-class RowFile {
- public:
-  explicit RowFile(fs::path path) : path_(std::move(path)) {
-    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw core::InputError(fmt::format("cannot write '{}': {}", path_.string(), os_error()));
-  }
-  RowFile(const RowFile&) = delete;
-  RowFile& operator=(const RowFile&) = delete;
-  ~RowFile() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  void append(const std::string& row) {
-    if (write_all(fd_, row.data(), row.size())) {
-      size_ += static_cast<off_t>(row.size());
-      return;
-    }
-    const std::string why = os_error();
-    const bool cut = ::ftruncate(fd_, size_) == 0;
-    throw core::InputError(fmt::format("writing '{}' failed: {}{}", path_.string(), why,
-                                       cut ? "; it keeps the complete rows before" : ""));
-  }
-  void close() {
-    const int fd = fd_;
-    fd_ = -1;
-    if (::close(fd) != 0) throw core::InputError(fmt::format("writing '{}' failed: {}", path_.string(), os_error()));
-  }
-
- private:
-  fs::path path_;
-  int fd_ = -1;
-  off_t size_ = 0;
-};
+// trials.csv, a row at a time as each trial ends: after a full disk it still holds only
+// complete rows
+using core::RowFile;
 
 // the first seconds of the current trial, in buffers sized once
 class TraceRecorder final : public envs::ControlObserver {

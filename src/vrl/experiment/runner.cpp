@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -457,6 +458,17 @@ Engine parse_engine(const std::string& name) {
   if (name == "local") return Engine::local;
   if (name == "slurm") return Engine::slurm;
   throw core::InputError(fmt::format("--engine must be local or slurm (got '{}')", name));
+}
+
+std::string count_text(const nlohmann::json& value) {
+  if (value.is_null()) return "-";
+  if (value.is_number_integer()) return value.dump();
+  if (value.is_number_float()) {
+    const double v = value.get<double>();
+    if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 9e15) return fmt::format("{}", static_cast<std::int64_t>(v));
+    return fmt::format("{}", v);
+  }
+  return value.dump();
 }
 
 std::string stage_dir(const std::string& root, const std::string& chain, int seed, EnvKind stage) {

@@ -94,6 +94,10 @@ RunnerResult run_chains(const std::vector<Chain>& chains, const RunnerOptions& o
 /// even count). `values` must not be empty.
 double median(std::vector<double> values);
 
+/// A count of trials (a median, a minimum) as a table shows it: "1722" for a whole number
+/// (not JSON's "1722.0"), "1708.5" for a median between two, "-" for none (null).
+std::string count_text(const nlohmann::json& value);
+
 /// The stage's folder under a study or sweep's root.
 std::string stage_dir(const std::string& root, const std::string& chain, int seed, EnvKind stage);
 

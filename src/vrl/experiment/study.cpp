@@ -187,7 +187,8 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
                          a["stage"].get<std::string>(), a["reason"].get<std::string>());
     }
     md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
-                      row["median"].dump(), row["min"].dump(), row["max"].dump(), row["paper"].dump());
+                      count_text(row["median"]), count_text(row["min"]), count_text(row["max"]),
+                      count_text(row["paper"]));
   }
   write_file_atomically(root / "table1.md", md);
 
@@ -225,10 +226,10 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {
     // everything else is written; the command still fails, so a missing figure is not missed
-    std::string names;
-    for (const auto& f : rendered.failed) names += (names.empty() ? "" : ", ") + f;
-    throw core::InputError(fmt::format("study: gnuplot failed on {} (see {}/NAME.log); the table and runs are in {}",
-                                       names, (root / "figures").string(), root.string()));
+    std::string why;
+    for (const auto& p : rendered.problems) why += (why.empty() ? "" : "; ") + p;
+    throw core::InputError(fmt::format("study: a figure failed: {}; the table and runs are in {}", why,
+                                       root.string()));
   }
   return table;
 }

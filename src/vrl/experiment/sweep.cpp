@@ -1,6 +1,7 @@
 #include "vrl/experiment/sweep.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -140,7 +141,7 @@ std::vector<std::string> write_sweep_figure(const fs::path& root, const SweepSpe
     gp += fmt::format(
         "set terminal {} size 900,560 font 'sans,11' noenhanced\nset output {}\n{}plot {}\nunset "
         "output\n",
-        term, gnuplot_quote((fig / ("sweep." + ext)).string()), body, plots);
+        term, figure_output(fig, "sweep", ext), body, plots);
   }
   write_file_atomically(fig / "sweep.gp", gp);
   return {"sweep"};
@@ -488,7 +489,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
           {"max", t.empty() ? nlohmann::json(nullptr)
                             : nlohmann::json(*std::max_element(t.begin(), t.end()))}};
       md += fmt::format("| {} | {} | {} | {} | {}–{} |\n", cell.name, to_string(stage), per_text,
-                        st["median"].dump(), st["min"].dump(), st["max"].dump());
+                        count_text(st["median"]), count_text(st["min"]), count_text(st["max"]));
       stages.push_back(std::move(st));
     }
     jcells.push_back({{"name", cell.name},
@@ -541,9 +542,8 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   page += provenance_markdown(table["provenance"], base);
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {
-    throw core::InputError(
-        fmt::format("sweep: gnuplot failed on the figure (see {}/sweep.log); the table is in {}",
-                    (root / "figures").string(), root.string()));
+    throw core::InputError(fmt::format("sweep: the figure failed: {}; the table is in {}",
+                                       fmt::join(rendered.problems, "; "), root.string()));
   }
   return table;
 }

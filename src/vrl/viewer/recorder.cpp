@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 #include "vrl/core/units.h"
 
 namespace vrl::viewer {
@@ -23,13 +24,12 @@ bool Recorder::wanted(int trial) const {
 
 // opened on the first event: the run has created its folder by then
 void Recorder::open() {
-  if (replay_.is_open()) return;
+  if (replay_) return;
   const fs::path dir(dir_);
-  replay_.open(dir / "replay.csv", std::ios::trunc);
-  stats_.open(dir / "replay_trials.csv", std::ios::trunc);
-  if (!replay_ || !stats_) throw core::InputError(fmt::format("cannot write the recording in '{}'", dir_));
-  replay_ << "trial,t_s,x_command_m,x_measured_m,theta_deg\n";
-  stats_ << "trial,decisions,mean_sigma,mean_abs_td_error,mean_value\n";
+  replay_ = std::make_unique<core::RowFile>(dir / "replay.csv");
+  stats_ = std::make_unique<core::RowFile>(dir / "replay_trials.csv");
+  replay_->append("trial,t_s,x_command_m,x_measured_m,theta_deg\n");
+  stats_->append("trial,decisions,mean_sigma,mean_abs_td_error,mean_value\n");
 }
 
 void Recorder::on_control_step(const envs::ControlSample& s) {
@@ -49,21 +49,21 @@ void Recorder::on_decision(int trial, const envs::Observation& /*obs*/, const le
 
 void Recorder::on_trial(const experiment::TrialRecord& r, const experiment::RunSummary& /*s*/) {
   open();
-  stats_ << fmt::format("{},{},{:.6g},{:.6g},{:.6g}\n", r.trial, means_.count(), means_.sigma(),
-                        means_.abs_td_error(), means_.value());
-  if (recording_ && r.trial == trial_) {
+  // each file a whole trial at a time: a full disk leaves both with complete rows only, and the
+  // error names the file and the reason
+  stats_->append(fmt::format("{},{},{:.6g},{:.6g},{:.6g}\n", r.trial, means_.count(), means_.sigma(),
+                             means_.abs_td_error(), means_.value()));
+  const bool record = recording_ && r.trial == trial_;
+  recording_ = false;
+  if (record) {
     std::string out;
     for (const auto& s : buf_) {
       out += fmt::format("{},{:.2f},{:.6f},{:.6f},{:.5f}\n", r.trial, s.t_s, s.x_command_m, s.x_measured_m,
                          s.theta_rad * 180.0 / core::kPi);
     }
-    replay_ << out;
+    replay_->append(out);
     ++recorded_;
-    replay_.flush();
   }
-  recording_ = false;
-  stats_.flush();
-  if (!replay_ || !stats_) throw core::InputError(fmt::format("failed writing the recording in '{}'", dir_));
 }
 
 }  // namespace vrl::viewer

@@ -3,10 +3,11 @@
 // learner's exploration and TD error per trial, written into the run folder as the run goes.
 
 #include <cstdint>
-#include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "vrl/core/files.h"
 #include "vrl/envs/env.h"
 #include "vrl/experiment/learn.h"
 #include "vrl/viewer/observers.h"
@@ -23,8 +24,9 @@ struct RecordOptions {
 /// Writes, in out_dir, replay.csv (trial,t_s,x_command_m,x_measured_m,theta_deg: the first
 /// `seconds` of the recorded trials) and replay_trials.csv (trial,decisions,mean_sigma,
 /// mean_abs_td_error,mean_value: one row per trial). Samples go to a buffer sized once; files
-/// are written between trials. Feed it from the run's thread. Throws core::InputError when a
-/// file cannot be written.
+/// are written between trials, a trial's rows whole or not at all (core::RowFile). Feed it
+/// from the run's thread. Throws core::InputError naming the file and the reason when a file
+/// cannot be written; both then hold complete rows only.
 class Recorder final : public experiment::RunObserver, public envs::ControlObserver {
  public:
   Recorder(std::string out_dir, double control_dt_s, RecordOptions options = {});
@@ -43,7 +45,7 @@ class Recorder final : public experiment::RunObserver, public envs::ControlObser
   std::string dir_;
   RecordOptions opt_;
   std::vector<envs::ControlSample> buf_;
-  std::ofstream replay_, stats_;
+  std::unique_ptr<core::RowFile> replay_, stats_;
   int trial_ = 0;
   bool recording_ = false;
   int recorded_ = 0;

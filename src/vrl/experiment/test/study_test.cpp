@@ -1,5 +1,6 @@
 #include "vrl/experiment/study.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -52,8 +53,19 @@ TEST(Study, ShortTable1RunsEndToEnd) {
   // the real stage after virtual space continued from the virtual stage's model
   const auto real = slurp(dir / "runs/virtual_then_real/seed1/real/summary.json");
   EXPECT_THAT(real, ::testing::HasSubstr("runs/virtual_then_real/seed1/virtual/model.vrlm"));
-  EXPECT_THAT(slurp(dir / "table1.md"), ::testing::HasSubstr("| real_only | 4 (cap), 4 (cap) | 4.0 |"));
+  // trial counts are whole numbers in the tables, as the paper prints them, not JSON's "4.0"
+  for (const char* md : {"table1.md", "index.md"}) {
+    EXPECT_THAT(slurp(dir / md), ::testing::HasSubstr("| real_only | 4 (cap), 4 (cap) | 4 | 4–4 | 1021 |")) << md;
+  }
   fs::remove_all(dir);
+}
+
+// a count as the tables show it: whole, or a median halfway between two
+TEST(Study, CountsAreShownAsWholeNumbers) {
+  EXPECT_EQ(count_text(nlohmann::json(1722.0)), "1722");
+  EXPECT_EQ(count_text(nlohmann::json(1708.5)), "1708.5");
+  EXPECT_EQ(count_text(nlohmann::json(11)), "11");
+  EXPECT_EQ(count_text(nlohmann::json(nullptr)), "-");
 }
 
 // --resume: finished stages are taken from their folders untouched; a missing, interrupted or
@@ -323,6 +335,45 @@ TEST(Study, FiguresRenderUnderAPathWithAnApostrophe) {
   EXPECT_THAT(fig6, ::testing::HasSubstr("lc rgb '#0072b2' title 'seed 1'"));
   EXPECT_THAT(fig6, ::testing::HasSubstr("lc rgb '#d55e00' title 'seed 2'"));
   EXPECT_THAT(slurp(dir / "index.md"), ::testing::Not(::testing::HasSubstr("gnuplot failed")));
+  // Fig. 8's key sits beside each panel, where it covers no curve
+  EXPECT_THAT(fig8, ::testing::HasSubstr("set key outside right top"));
+  EXPECT_THAT(fig8, ::testing::Not(::testing::HasSubstr("set key top left")));
+  EXPECT_FALSE(fs::exists(dir / "figures/fig8_real_learning.png.tmp"));
+  fs::remove_all(dir);
+}
+
+// gnuplot exits 0 when its output cannot be written (a full disk leaves a 0-byte or cut PNG):
+// each figure file is checked itself, named when torn, and never left in place torn
+TEST(Study, ATornFigureIsNamedAndNotKept) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_tornplot_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  const auto bin = dir / "bin";
+  fs::create_directories(bin);
+  // every output 0 bytes but fig6's PNG, which is cut after its signature; exit 0
+  std::ofstream(bin / "gnuplot") << "#!/bin/sh\n"
+                                    "sed -n \"s/^set output '\\(.*\\)'$/\\1/p\" \"$1\" | while read -r f; do\n"
+                                    "  case $f in *fig6*.png.tmp) printf '\\211PNG\\r\\n\\032\\nIHDR' >\"$f\" ;; *) : >\"$f\" ;; esac\n"
+                                    "done\nexit 0\n";
+  fs::permissions(bin / "gnuplot", fs::perms::owner_all);
+  const std::string old_path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
+  setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
+  StudyOptions o;
+  o.out_dir = (dir / "out").string();
+  o.seeds = 1;
+  o.jobs = 2;
+  const auto fig = dir / "out" / "figures";
+  EXPECT_THAT([&] { run_table1(tiny_study(), o); },
+              ::testing::ThrowsMessage<core::InputError>(::testing::AllOf(
+                  ::testing::HasSubstr(fmt::format("writing '{}' failed: it is a PNG cut off after 12 bytes (a full disk?)",
+                                        (fig / "fig6_virtual_learning.png").string())),
+                  ::testing::HasSubstr(fmt::format("writing '{}' failed: it is empty", (fig / "fig8_real_learning.svg").string())))));
+  setenv("PATH", old_path.c_str(), 1);
+  EXPECT_TRUE(fs::exists(dir / "out/index.md"));
+  for (const char* f : {"fig6_virtual_learning", "fig7_virtual_trace", "fig8_real_learning", "fig9_real_trace"}) {
+    for (const char* ext : {".png", ".svg", ".png.tmp", ".svg.tmp"}) {
+      EXPECT_FALSE(fs::exists(fig / (std::string(f) + ext))) << f << ext;
+    }
+  }
   fs::remove_all(dir);
 }
 

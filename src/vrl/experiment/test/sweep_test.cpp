@@ -177,7 +177,7 @@ TEST(Sweep, RunsEveryCellAndSeedAndTabulatesThem) {
   EXPECT_THAT(csv, HasSubstr("cell,learner.gamma,seed,stage,trials,reached\n"));
   EXPECT_THAT(csv, HasSubstr("learner.gamma=0.9,0.9,2,virtual,"));
   EXPECT_THAT(slurp(dir / "sweep.md"),
-              HasSubstr("| learner.gamma=0.9 | sim | 6 (cap), 6 (cap) | 6.0 | 6.0–6.0 |"));
+              HasSubstr("| learner.gamma=0.9 | sim | 6 (cap), 6 (cap) | 6 | 6–6 |"));
   EXPECT_TRUE(fs::exists(dir / "figures/sweep.gp"));
   const auto index = slurp(dir / "index.md");
   EXPECT_THAT(index, HasSubstr("| run.max_trials | 6 | 30000 |"));
