@@ -30,7 +30,7 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.task_bad_plan COMMAND ${expect} "task: the plan '.*unknown_key.toml' is not a vrl plan" $<TARGET_FILE:vrl> task --plan ${data}/unknown_key.toml --index 0)
   # --engine slurm against stand-ins for sbatch and squeue, then against a real one-node cluster
   # (scripts/slurm-local.sh; skipped without root or Slurm)
-  foreach(_case embedded networked crash damage)
+  foreach(_case embedded networked crash damage audit)
     add_test(NAME cli.replay.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/replay_test.sh ${_case} $<TARGET_FILE:vrl>)
   endforeach()
   # a lab's hardware plugin, and one that is not there

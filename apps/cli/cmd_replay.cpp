@@ -1,6 +1,7 @@
 // vrl replay: a recorded run's learner run again on its record (--record-io), with no world.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -56,6 +57,7 @@ int run_replay(const ReplayArgs& a) {
   opt.command_line = g_command_line;
   const auto r = experiment::replay_run(record, opt, &g_stop, &g_stop_now);
   progress.finish();
+  for (const auto& w : r.warnings) std::fprintf(stderr, "vrl: warning: %s\n", w.c_str());
   if (!r.torn.empty())
     std::fprintf(stderr, "vrl: warning: %s; replayed the %d whole trials\n", r.torn.c_str(),
                  r.recorded_trials);
@@ -74,15 +76,31 @@ int run_replay(const ReplayArgs& a) {
                 prefix ? "begins with the replay's, row for row" : "DIFFERS from the replay's");
     return prefix ? 0 : 4;
   }
+  // a finished run holds all three: one that is missing is not passed over
   int differ = 0;
+  std::vector<std::string> compared, missing;
   for (const char* f : {"trials.csv", "model.vrlm", "trace.csv"}) {
-    if (!fs::exists(rec_dir / f, ec)) continue;
+    if (!fs::is_regular_file(rec_dir / f, ec)) {
+      std::printf("  %-11s MISSING from the recorded run: not compared\n", f);
+      missing.emplace_back(f);
+      continue;
+    }
     const bool same = slurp(rec_dir / f) == slurp(fs::path(a.out) / f);
     std::printf("  %-11s %s\n", f,
                 same ? "byte for byte the recorded run's" : "DIFFERS from the recorded run's");
     differ += same ? 0 : 1;
+    compared.emplace_back(f);
   }
-  return differ > 0 ? 4 : 0;
+  std::printf("compared %s with the recorded run's\n",
+              compared.empty() ? "nothing" : fmt::format("{}", fmt::join(compared, ", ")).c_str());
+  if (differ > 0) return 4;
+  if (!missing.empty()) {
+    throw core::InputError(fmt::format(
+        "the recorded run '{}' has a summary.json but no {}: a finished run holds trials.csv, model.vrlm and "
+        "trace.csv, so the replay could not be checked against {}",
+        rec_dir.string(), fmt::join(missing, " or "), missing.size() == 1 ? "it" : "them"));
+  }
+  return 0;
 }
 
 }  // namespace

@@ -107,6 +107,8 @@ class ReplayEnv final : public Env {
 
   const IoRecordHeader& header() const { return header_; }
   int trials() const { return static_cast<int>(trials_.size()); }
+  /// The trials the learner has begun so far (reset() played them).
+  int played() const { return static_cast<int>(next_trial_); }
   /// Why the record's end was dropped (a crash mid-write); empty when the record is whole.
   const std::string& torn() const { return torn_; }
   /// The learner's stop requests, raised when the record runs out: `stop` after its last

@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "vrl/core/build_info.h"
 #include "vrl/core/check.h"
 #include "vrl/envs/io_record.h"
 #include "vrl/learning/model_file.h"
@@ -36,6 +37,26 @@ ReplayResult replay_run(const std::filesystem::path& record, RunOptions options,
     throw fail(fmt::format("its config's run.env is \"{}\", its environment \"{}\"", to_string(c.run.env),
                            h.env_name));
   }
+  ReplayResult r;
+  // what the description claims and the replay cannot show: said, not refused
+  const auto hash = meta.value("config_hash", nlohmann::json(nullptr));
+  if (!hash.is_string()) {
+    r.warnings.push_back(fmt::format("record '{}' holds no config hash: it cannot be told from an edited one",
+                                     record.string()));
+  } else if (hash.get<std::string>() != config_hash(toml)) {
+    r.warnings.push_back(fmt::format("record '{}': its config hash {} is not its config's ({}): the record was "
+                                     "edited or damaged",
+                                     record.string(), hash.get<std::string>(), config_hash(toml)));
+  }
+  const auto prov = meta.value("provenance", nlohmann::json(nullptr));
+  const auto version = prov.is_object() ? prov.value("version", nlohmann::json(nullptr)) : nlohmann::json(nullptr);
+  if (!version.is_string()) {
+    r.warnings.push_back(fmt::format("record '{}' names no vrl version", record.string()));
+  } else if (version.get<std::string>() != core::version()) {
+    r.warnings.push_back(fmt::format("record '{}' was written by vrl {}, this is vrl {}: a difference may be the "
+                                     "versions'",
+                                     record.string(), version.get<std::string>(), core::version()));
+  }
   auto initial = std::make_shared<InitialModel>();
   initial->record = meta.value("init_model", nlohmann::json(nullptr));
   if (!h.attachment.empty()) {
@@ -55,10 +76,17 @@ ReplayResult replay_run(const std::filesystem::path& record, RunOptions options,
       {"recorded_trials", env.trials()},
       {"torn", env.torn().empty() ? nlohmann::json(nullptr) : nlohmann::json(env.torn())},
       {"recorded_provenance", meta.value("provenance", nlohmann::json(nullptr))}};
-  ReplayResult r;
   r.recorded_trials = env.trials();
   r.torn = env.torn();
   r.summary = run_learning(c, env, options);
+  // the learner ended (its trial cap, its stop rule) before the record did: what follows was
+  // never the recorded learner's and is not replayed, which is said, not passed over
+  if (!r.summary.interrupted && env.played() < env.trials()) {
+    const int extra = env.trials() - env.played();
+    r.warnings.push_back(fmt::format("record '{}' holds {} trial{} past the run's end (the learner stopped after "
+                                     "trial {}: its trial cap or stop rule): appended to the record, not replayed",
+                                     record.string(), extra, extra == 1 ? "" : "s", r.summary.trials));
+  }
   return r;
 }
 

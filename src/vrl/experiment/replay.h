@@ -2,6 +2,8 @@
 // vrl replay: a recorded run's learner run again on its record, with no world at all.
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "vrl/experiment/learn.h"
 
@@ -12,6 +14,9 @@ struct ReplayResult {
   RunSummary summary;
   int recorded_trials = 0;  ///< whole trials in the record
   std::string torn;         ///< why the record's end was dropped (a crash); empty if whole
+  /// What the record's description says that a replay cannot vouch for: another vrl version
+  /// wrote it, or its config hash is not its config's (an edited record).
+  std::vector<std::string> warnings;
 };
 
 /// Runs the learner of `record` (a run's io.vrlrec) again from the config and initial model
