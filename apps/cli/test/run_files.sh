@@ -113,6 +113,16 @@ record_disk_full)
   [ -z "$(tail -c 1 "$d/replay.csv")" ] || fail "replay.csv ends inside a row: $(tail -c 40 "$d/replay.csv")"
   awk -F, 'NF != 5 { bad = 1; print "bad row " NR ": " $0 } END { exit bad }' "$d/replay.csv" || fail "a broken row"
   [ "$(wc -l <"$d/replay.csv")" -gt 100 ] || fail "no trial recorded before the disk was full"
+  # and vrl view takes the folder as it was left (it refused a cut replay.csv)
+  "$vrl" view "$d" >"$tmp/view.out" 2>&1 &
+  view=$!
+  for ((i = 0; i < 300; i++)); do
+    grep -q "^view: http" "$tmp/view.out" && break
+    kill -0 $view 2>/dev/null || break
+    sleep 0.1
+  done
+  kill -TERM $view 2>/dev/null; wait $view
+  grep -q "^view: http" "$tmp/view.out" || fail "vrl view refused the folder: $(cat "$tmp/view.out")"
   ;;
 learn_concurrent)
   # two runs into one empty folder at once: the second is refused, naming the first's pid
