@@ -342,18 +342,12 @@ TEST(Study, FiguresRenderUnderAPathWithAnApostrophe) {
   fs::remove_all(dir);
 }
 
-// gnuplot exits 0 when its output cannot be written (a full disk leaves a 0-byte or cut PNG):
-// each figure file is checked itself, named when torn, and never left in place torn
-TEST(Study, ATornFigureIsNamedAndNotKept) {
-  const auto dir = fs::temp_directory_path() / ("vrl_study_tornplot_" + std::to_string(getpid()));
+// a one-seed tiny study into DIR/out with `script` as the gnuplot on PATH; what it threw
+std::string study_with_gnuplot(const fs::path& dir, const std::string& script) {
   fs::remove_all(dir);
   const auto bin = dir / "bin";
   fs::create_directories(bin);
-  // every output 0 bytes but fig6's PNG, which is cut after its signature; exit 0
-  std::ofstream(bin / "gnuplot") << "#!/bin/sh\n"
-                                    "sed -n \"s/^set output '\\(.*\\)'$/\\1/p\" \"$1\" | while read -r f; do\n"
-                                    "  case $f in *fig6*.png.tmp) printf '\\211PNG\\r\\n\\032\\nIHDR' >\"$f\" ;; *) : >\"$f\" ;; esac\n"
-                                    "done\nexit 0\n";
+  std::ofstream(bin / "gnuplot") << script;
   fs::permissions(bin / "gnuplot", fs::perms::owner_all);
   const std::string old_path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
   setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
@@ -361,13 +355,31 @@ TEST(Study, ATornFigureIsNamedAndNotKept) {
   o.out_dir = (dir / "out").string();
   o.seeds = 1;
   o.jobs = 2;
-  const auto fig = dir / "out" / "figures";
-  EXPECT_THAT([&] { run_table1(tiny_study(), o); },
-              ::testing::ThrowsMessage<core::InputError>(::testing::AllOf(
-                  ::testing::HasSubstr(fmt::format("writing '{}' failed: it is a PNG cut off after 12 bytes (a full disk?)",
-                                        (fig / "fig6_virtual_learning.png").string())),
-                  ::testing::HasSubstr(fmt::format("writing '{}' failed: it is empty", (fig / "fig8_real_learning.svg").string())))));
+  std::string error = "(nothing thrown)";
+  try {
+    run_table1(tiny_study(), o);
+  } catch (const core::InputError& e) {
+    error = e.what();
+  }
   setenv("PATH", old_path.c_str(), 1);
+  return error;
+}
+
+// gnuplot exits 0 when its output cannot be written (a full disk leaves a 0-byte or cut PNG):
+// each figure file is checked itself, named when torn, and never left in place torn
+TEST(Study, ATornFigureIsNamedAndNotKept) {
+  const auto dir = fs::temp_directory_path() / ("vrl_study_tornplot_" + std::to_string(getpid()));
+  // every output 0 bytes but fig6's PNG, which is cut after its signature; exit 0
+  const auto error = study_with_gnuplot(
+      dir, "#!/bin/sh\n"
+           "sed -n \"s/^set output '\\(.*\\)'$/\\1/p\" \"$1\" | while read -r f; do\n"
+           "  case $f in *fig6*.png.tmp) printf '\\211PNG\\r\\n\\032\\nIHDR' >\"$f\" ;; *) : >\"$f\" ;; esac\n"
+           "done\nexit 0\n");
+  const auto fig = dir / "out" / "figures";
+  EXPECT_THAT(error, ::testing::HasSubstr(fmt::format("writing '{}' failed: it is a PNG cut off after 12 bytes (a full disk?)",
+                                                      (fig / "fig6_virtual_learning.png").string())));
+  EXPECT_THAT(error, ::testing::HasSubstr(fmt::format("writing '{}' failed: it is empty",
+                                                      (fig / "fig8_real_learning.svg").string())));
   EXPECT_TRUE(fs::exists(dir / "out/index.md"));
   for (const char* f : {"fig6_virtual_learning", "fig7_virtual_trace", "fig8_real_learning", "fig9_real_trace"}) {
     for (const char* ext : {".png", ".svg", ".png.tmp", ".svg.tmp"}) {
@@ -380,20 +392,8 @@ TEST(Study, ATornFigureIsNamedAndNotKept) {
 // a figure that cannot be made fails the command (after every other file is written)
 TEST(Study, AFailedFigureFailsTheStudy) {
   const auto dir = fs::temp_directory_path() / ("vrl_study_badplot_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  const auto bin = dir / "bin";
-  fs::create_directories(bin);
-  std::ofstream(bin / "gnuplot") << "#!/bin/sh\necho 'no terminal here' >&2\nexit 3\n";
-  fs::permissions(bin / "gnuplot", fs::perms::owner_all);
-  const std::string old_path = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
-  setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
-  StudyOptions o;
-  o.out_dir = (dir / "out").string();
-  o.seeds = 1;
-  o.jobs = 2;
-  EXPECT_THAT([&] { run_table1(tiny_study(), o); },
-              ::testing::ThrowsMessage<core::InputError>(::testing::HasSubstr("gnuplot failed on fig6_virtual_learning")));
-  setenv("PATH", old_path.c_str(), 1);
+  EXPECT_THAT(study_with_gnuplot(dir, "#!/bin/sh\necho 'no terminal here' >&2\nexit 3\n"),
+              ::testing::HasSubstr("gnuplot failed on fig6_virtual_learning"));
   EXPECT_TRUE(fs::exists(dir / "out/index.md"));
   EXPECT_THAT(slurp(dir / "out/figures/fig6_virtual_learning.log"), ::testing::HasSubstr("no terminal here"));
   fs::remove_all(dir);
