@@ -125,9 +125,10 @@ record_disk_full)
   grep -q "^view: http" "$tmp/view.out" || fail "vrl view refused the folder: $(cat "$tmp/view.out")"
   ;;
 learn_concurrent)
-  # two runs into one empty folder at once: the second is refused, naming the first's pid
+  # two runs into one empty folder at once: the second is refused, naming the first's pid (the
+  # first cannot meet its stop rule, which takes a second without the --set, before it is stopped)
   d=$tmp/run
-  "$vrl" learn --max-trials 100000 --quiet --out "$d" 2>"$tmp/first.err" >/dev/null &
+  "$vrl" learn --max-trials 100000 --set run.successes_to_stop=100000 --quiet --out "$d" 2>"$tmp/first.err" >/dev/null &
   first=$!
   wait_for_lock "$d"
   run "$vrl" learn --max-trials 2 --quiet --out "$d"
