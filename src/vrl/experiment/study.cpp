@@ -161,6 +161,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   table["provenance"] = provenance_json(opt.command_line);
   table["engine"] = ran.engine;
+  if (!opt.hardware_plugin.is_null()) table["hardware_plugin"] = opt.hardware_plugin;
   table["time"] = {{"wall_s", study_wall_s}, {"jobs", workers}, {"stage_wall_s_sum", stage_sum_s},
                    {"stages_resumed", resumed}, {"stages", stage_times}};
   write_file_atomically(root / "table1.json", table.dump(2) + "\n");
@@ -176,6 +177,8 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
     csv += fmt::format("{},{},{},{},{}\n", r.condition, r.seed, r.summary.trials, r.summary.reached ? 1 : 0, pre);
   }
   write_file_atomically(root / "table1.csv", csv);
+  // a statistic of no seed (every one aborted) is a dash, not JSON's null
+  const auto cell = [](const nlohmann::json& v) { return v.is_null() ? std::string("—") : count_text(v); };
   std::string md = "| condition | trials on the real task, per seed | median | range | paper |\n|---|---|---|---|---|\n";
   for (const auto& row : table["conditions"]) {
     std::string per;
@@ -186,9 +189,9 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
       per += fmt::format("{}seed {} aborted in the {} stage ({})", per.empty() ? "" : ", ", a["seed"].get<int>(),
                          a["stage"].get<std::string>(), a["reason"].get<std::string>());
     }
-    md += fmt::format("| {} | {} | {} | {}–{} | {} |\n", row["name"].get<std::string>(), per,
-                      count_text(row["median"]), count_text(row["min"]), count_text(row["max"]),
-                      count_text(row["paper"]));
+    const std::string range = row["min"].is_null() ? "—" : count_text(row["min"]) + "–" + count_text(row["max"]);
+    md += fmt::format("| {} | {} | {} | {} | {} |\n", row["name"].get<std::string>(), per, cell(row["median"]), range,
+                      cell(row["paper"]));
   }
   write_file_atomically(root / "table1.md", md);
 
@@ -222,6 +225,12 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   page += "\n";
   for (const auto& f : figs) page += fmt::format("![{}](figures/{}.png)\n\n", f, f);
+  if (!opt.hardware_plugin.is_null()) {
+    const auto& h = opt.hardware_plugin;
+    page += fmt::format("The virtual and real stages ran on the hardware plugin '{}' ({}, {} bytes, FNV-1a {}).\n\n",
+                        h.value("name", ""), h.value("path", ""), h.value("bytes", std::int64_t{0}),
+                        h.value("fnv1a64", ""));
+  }
   page += provenance_markdown(table["provenance"], base);
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {

@@ -3,7 +3,9 @@
 #include <dlfcn.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -66,6 +68,8 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
   const auto version = reinterpret_cast<const char* (*)()>(need("vrl_plugin_vrl_version"));
   const auto flags = reinterpret_cast<const char* (*)()>(need("vrl_plugin_build_flags"));
   const auto name = reinterpret_cast<const char* (*)()>(need("vrl_plugin_name"));
+  // ABI 1's plugins have no vrl_plugin_compiled_with: their ABI number refuses them first
+  const auto compiled = abi == kAbi ? reinterpret_cast<const char* (*)()>(need("vrl_plugin_compiled_with")) : nullptr;
   make_ = reinterpret_cast<MakeEnv>(need("vrl_plugin_make_env"));
   // the types that cross the boundary are vrl's: the same ABI, the same build, or nothing
   std::string wrong;
@@ -78,6 +82,10 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
     wrong =
         fmt::format("it was built with '{}', this vrl with '{}'; rebuild it with this vrl's flags",
                     flags(), core::build_flags());
+  } else if (std::strcmp(compiled(), VRL_PLUGIN_COMPILED_WITH) != 0) {
+    // the plugin's own compile, from its own source (its copy of vrl's build flags says nothing of it)
+    wrong = fmt::format("it was compiled with '{}', this vrl with '{}'; rebuild it with this vrl's compiler and flags",
+                        compiled(), VRL_PLUGIN_COMPILED_WITH);
   }
   if (!wrong.empty()) {
     dlclose(handle_);
@@ -85,6 +93,38 @@ HardwarePlugin::HardwarePlugin(const std::string& path) {
     throw core::InputError(fmt::format("hardware plugin '{}': {}", path, wrong));
   }
   name_ = name();
+  read_settings();
+}
+
+void HardwarePlugin::read_settings() {
+  // optional: a plugin without settings exports none
+  const auto declared = reinterpret_cast<const SettingSpec* (*)(std::size_t*)>(dlsym(handle_, "vrl_plugin_settings"));
+  if (declared == nullptr) return;
+  std::size_t n = 0;
+  const SettingSpec* specs = declared(&n);
+  const auto refuse = [&](const std::string& why) {
+    dlclose(handle_);
+    handle_ = nullptr;
+    throw core::InputError(fmt::format("hardware plugin '{}' ({}): {}", name_, path_, why));
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& d = specs[i];
+    const std::string key = d.key != nullptr ? d.key : "";
+    const bool word = !key.empty() && std::all_of(key.begin(), key.end(), [](char ch) {
+      return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+    });
+    if (!word) refuse(fmt::format("its setting {} has the key '{}': use lower case letters, digits and '_'", i + 1, key));
+    for (const auto& s : settings_) {
+      if (s.key == key) refuse(fmt::format("it declares the setting '{}' twice", key));
+    }
+    if (!std::isfinite(d.default_value) || std::isnan(d.min) || std::isnan(d.max) || d.min > d.default_value ||
+        d.default_value > d.max) {
+      refuse(fmt::format("its setting '{}' has the default {} outside its range [{}, {}]", key, d.default_value, d.min,
+                         d.max));
+    }
+    settings_.push_back({key, d.unit != nullptr ? d.unit : "", d.default_value, d.min, d.max,
+                         d.doc != nullptr ? d.doc : ""});
+  }
 }
 
 HardwarePlugin::~HardwarePlugin() {
@@ -113,7 +153,7 @@ namespace {
 class PluginEnv final : public envs::Env, private envs::ControlObserver {
  public:
   PluginEnv(std::shared_ptr<const HardwarePlugin> plugin, std::unique_ptr<envs::Env> inner)
-      : plugin_(std::move(plugin)), inner_(std::move(inner)), prefix_(fmt::format("hardware plugin '{}': ", plugin_->name())) {
+      : plugin_(std::move(plugin)), inner_(std::move(inner)), origin_(fmt::format("hardware plugin '{}'", plugin_->name())), prefix_(origin_ + ": ") {
     inner_->set_observer(this);
   }
   ~PluginEnv() override { inner_.reset(); }  // before the library
@@ -135,7 +175,7 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
   }
   int control_steps_per_decision() const override { return inner_->control_steps_per_decision(); }
   double control_dt_s() const override { return inner_->control_dt_s(); }
-  std::string_view fault() const override { return named(inner_->fault()); }
+  std::string_view fault() const override { return named(inner_->fault(), fault_text_); }
   void shutdown() override {
     try {
       inner_->shutdown();
@@ -150,27 +190,30 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
       throw core::InputError(prefix_ + e.what());
     }
   }
-  std::string_view safety_stop() const override { return named(inner_->safety_stop()); }
+  std::string_view safety_stop() const override { return named(inner_->safety_stop(), stop_text_); }
   std::int64_t late_periods() const override { return inner_->late_periods(); }
   bool paced() const override { return inner_->paced(); }
   bool needs_watchdog() const override { return inner_->needs_watchdog(); }
   safety::CallMonitor* call_monitor() override { return inner_->call_monitor(); }
+  std::string_view origin() const override { return origin_; }
 
  private:
   void on_control_step(const envs::ControlSample& s) override {
     if (observer_ != nullptr) observer_->on_control_step(s);
   }
   // only on a fault: the text is built when it is read
-  std::string_view named(std::string_view why) const {
+  std::string_view named(std::string_view why, std::string& text) const {
     if (why.empty()) return why;
-    text_ = prefix_ + std::string(why);
-    return text_;
+    text = prefix_ + std::string(why);
+    return text;
   }
 
   std::shared_ptr<const HardwarePlugin> plugin_;
   std::unique_ptr<envs::Env> inner_;
+  std::string origin_;
   std::string prefix_;
-  mutable std::string text_;
+  mutable std::string fault_text_;
+  mutable std::string stop_text_;
 };
 
 }  // namespace
