@@ -19,7 +19,7 @@ void add_config_command(CLI::App& app, std::vector<Command>& out) {
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("config", "print the resolved configuration as TOML");
-  cmd->add_option("--config", a->config, "TOML config file")->check(CLI::ExistingFile);
+  cmd->add_option("--config", a->config, "TOML config file")->check(input_file("config file"));
   cmd->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
   cmd->add_option("--hardware-plugin", a->hardware_plugin,
                   "a lab's hardware plugin (.so): its own settings appear as [plugin], each with its unit, range and meaning");

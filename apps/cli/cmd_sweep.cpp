@@ -31,6 +31,8 @@ struct SweepArgs {
   bool quiet = false;
   bool resume = false;
   bool force = false;
+  bool yes = false;
+  std::int64_t max_cells = 1000;
   EngineFlags engine;
 };
 
@@ -52,6 +54,13 @@ int run_sweep_command(const SweepArgs& a) {
   opt.first_seed = a.first_seed;
   opt.resume = a.resume;
   opt.force = a.force;
+  // the grid's size before anything is made of it: a large one only when asked for
+  const auto n_cells = experiment::sweep_size(spec);
+  std::printf("sweep: %llu cells x %d seeds x %zu stages\n", static_cast<unsigned long long>(n_cells), a.seeds,
+              opt.stages.size());
+  std::fflush(stdout);
+  opt.max_cells = a.yes ? 0 : static_cast<std::uint64_t>(a.max_cells);
+  experiment::check_sweep_size(spec, opt.max_cells);
   const auto cells = experiment::sweep_cells(spec);
   StudyProgress progress(static_cast<int>(cells.size() * opt.stages.size()) * a.seeds, a.quiet,
                          "sweep");
@@ -85,8 +94,9 @@ int run_sweep_command(const SweepArgs& a) {
   for (const auto& c : table["cells"]) {
     const auto& st = c["stages"].back();
     std::printf("  %-40s median %s  range %s to %s  (%d of %d met the stop rule)\n",
-                c["name"].get<std::string>().c_str(), st["median"].dump().c_str(),
-                st["min"].dump().c_str(), st["max"].dump().c_str(), st["n_reached"].get<int>(),
+                c["name"].get<std::string>().c_str(), experiment::count_text(st["median"]).c_str(),
+                experiment::count_text(st["min"]).c_str(), experiment::count_text(st["max"]).c_str(),
+                st["n_reached"].get<int>(),
                 a.seeds);
   }
   std::printf("summary: %s/index.md\n", a.out.c_str());
@@ -108,24 +118,23 @@ void add_sweep_command(CLI::App& app, std::vector<Command>& out) {
          "--sweep", a->file,
          "a sweep file (TOML): set = [\"key=value\", ...], a [grid] table of key = [values], "
          "[[cell]] tables with name and set")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("sweep file"));
   cmd->add_option("--config", a->config, "TOML config file every cell starts from")
-      ->check(CLI::ExistingFile);
+      ->check(input_file("config file"));
   auto* env = cmd->add_option("--env", a->env, "the environment each cell learns on (default sim)")
                   ->check(CLI::IsMember({"sim", "virtual", "real"}));
   cmd->add_option(
          "--chain", a->chain,
          "stages in order, each continuing from the last model, e.g. sim,real (instead of --env)")
+      ->check(non_empty("name the stages, e.g. sim,real"))
       ->excludes(env);
-  cmd->add_option("--seeds", a->seeds, "seeds per cell (default 5)")->check(CLI::Range(1, 1000));
-  cmd->add_option("--first-seed", a->first_seed, "first seed")
-      ->check(integer_in(0, std::numeric_limits<int>::max() - 1000));
+  add_seed_range_options(cmd, a->seeds, a->first_seed, "seeds per cell (default 5)");
   cmd->add_option("--out", a->out, "output folder (default runs/sweep)");
-  cmd->add_option("--jobs", a->jobs,
-                  "parallel chains with --engine local (default: the CPUs this process may use)")
-      ->check(integer_in(0, 1024));
-  cmd->add_option("--max-trials", a->max_trials, "trial cap per stage (run.max_trials)")
-      ->check(integer_in(1, std::numeric_limits<int>::max()));
+  add_jobs_option(cmd, a->jobs);
+  add_max_trials_option(cmd, a->max_trials, "trial cap per stage (run.max_trials)");
+  cmd->add_option("--max-cells", a->max_cells, "refuse a grid of more cells than this (default 1000)")
+      ->check(integer_in(1, static_cast<std::int64_t>(experiment::kMaxSweepCells)));
+  cmd->add_flag("--yes", a->yes, "run a grid of any size (up to 10^7 cells), past --max-cells");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->add_flag("--resume", a->resume,
                 "reuse every stage whose folder under --out holds a finished run of the same "
@@ -149,7 +158,8 @@ void add_task_command(CLI::App& app, std::vector<Command>& out) {
   auto* cmd = app.add_subcommand(
       "task", "run one chain of a study's or sweep's Slurm plan (what each array task runs)");
   cmd->add_option("--plan", a->plan, "the plan file --engine slurm wrote (OUT/slurm/N/plan.json)")
-      ->required();
+      ->required()
+      ->check(input_file("plan file", true));
   cmd->add_option("--index", a->index, "the chain's index in the plan ($SLURM_ARRAY_TASK_ID)")
       ->required()
       ->check(integer_in(0, std::numeric_limits<int>::max()));

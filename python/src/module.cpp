@@ -43,7 +43,7 @@ bool is_file_problem(std::string_view m) {
        {"cannot open", "is a folder", "not a regular file", "cannot create", "not writable",
         "cannot write", "writing '", "writing model file", "cannot move", "cannot rename",
         "cannot remove", "cannot list", "already holds files", "holds files vrl does not write",
-        "not a folder", "does not exist"}) {
+        "not a folder", "does not exist", "is in use by another vrl process"}) {
     if (m.find(p) != std::string_view::npos) return true;
   }
   return false;
@@ -56,10 +56,7 @@ bool is_file_problem(std::string_view m) {
 
 // a config as `vrl learn` builds it: the file (if any), then the overrides in order
 experiment::Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
-  if (!path.empty() && !std::filesystem::is_regular_file(path)) {
-    // the CLI refuses a missing --config before reading it; so does the module
-    throw core::InputError(fmt::format("config file '{}' does not exist", path));
-  }
+  // the reader refuses a missing file, a folder, a FIFO or a device, saying which it is
   return experiment::load_config(path, overrides);
 }
 
@@ -267,7 +264,7 @@ void learn(const std::string& config_path, const std::vector<std::string>& overr
                       init, out));
     }
   }
-  experiment::claim_run_dir(out, force);
+  const auto out_lock = experiment::claim_run_dir(out, force);  // held for the run
   PyObserver observer(std::move(callback));
   experiment::RunOptions opt;
   opt.out_dir = out;

@@ -107,11 +107,11 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   if (opt.jobs < 0) throw core::InputError(fmt::format("study: --jobs must be >= 0 (got {})", opt.jobs));
   if (opt.resume && opt.force) throw core::InputError("study: --resume and --force exclude each other");
   const fs::path root = opt.out_dir;
-  if (!opt.resume) {
-    claim_out_dir(root, opt.force, is_study_file,
-                  "pass --resume to continue the study in it (its finished stages are reused), or "
-                  "--force to replace it");
-  }
+  // held for the whole study, --resume too: a second study into the folder is refused meanwhile
+  const auto out_lock = opt.resume ? hold_out_dir(root)
+                                   : claim_out_dir(root, opt.force, is_study_file,
+                                                   "pass --resume to continue the study in it (its finished "
+                                                   "stages are reused), or --force to replace it");
   std::error_code ec;
   fs::create_directories(root, ec);
   if (ec) throw core::InputError(fmt::format("output folder '{}': cannot create it: {}", root.string(), ec.message()));
@@ -178,7 +178,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   }
   write_file_atomically(root / "table1.csv", csv);
   // a statistic of no seed (every one aborted) is a dash, not JSON's null
-  const auto cell = [](const nlohmann::json& v) { return v.is_null() ? std::string("—") : v.dump(); };
+  const auto cell = [](const nlohmann::json& v) { return v.is_null() ? std::string("—") : count_text(v); };
   std::string md = "| condition | trials on the real task, per seed | median | range | paper |\n|---|---|---|---|---|\n";
   for (const auto& row : table["conditions"]) {
     std::string per;
@@ -189,9 +189,9 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
       per += fmt::format("{}seed {} aborted in the {} stage ({})", per.empty() ? "" : ", ", a["seed"].get<int>(),
                          a["stage"].get<std::string>(), a["reason"].get<std::string>());
     }
-    const std::string range = row["min"].is_null() ? "—" : row["min"].dump() + "–" + row["max"].dump();
+    const std::string range = row["min"].is_null() ? "—" : count_text(row["min"]) + "–" + count_text(row["max"]);
     md += fmt::format("| {} | {} | {} | {} | {} |\n", row["name"].get<std::string>(), per, cell(row["median"]), range,
-                      row["paper"].dump());
+                      cell(row["paper"]));
   }
   write_file_atomically(root / "table1.md", md);
 
@@ -235,10 +235,10 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {
     // everything else is written; the command still fails, so a missing figure is not missed
-    std::string names;
-    for (const auto& f : rendered.failed) names += (names.empty() ? "" : ", ") + f;
-    throw core::InputError(fmt::format("study: gnuplot failed on {} (see {}/NAME.log); the table and runs are in {}",
-                                       names, (root / "figures").string(), root.string()));
+    std::string why;
+    for (const auto& p : rendered.problems) why += (why.empty() ? "" : "; ") + p;
+    throw core::InputError(fmt::format("study: a figure failed: {}; the table and runs are in {}", why,
+                                       root.string()));
   }
   return table;
 }

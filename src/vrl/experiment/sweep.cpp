@@ -1,6 +1,7 @@
 #include "vrl/experiment/sweep.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -12,7 +13,11 @@
 #include <set>
 #include <sstream>
 
+#include <cstdint>
+#include <limits>
+
 #include "vrl/core/check.h"
+#include "vrl/core/files.h"
 #include "vrl/experiment/figures.h"
 #include "vrl/experiment/provenance.h"
 
@@ -136,7 +141,7 @@ std::vector<std::string> write_sweep_figure(const fs::path& root, const SweepSpe
     gp += fmt::format(
         "set terminal {} size 900,560 font 'sans,11' noenhanced\nset output {}\n{}plot {}\nunset "
         "output\n",
-        term, gnuplot_quote((fig / ("sweep." + ext)).string()), body, plots);
+        term, figure_output(fig, "sweep", ext), body, plots);
   }
   write_file_atomically(fig / "sweep.gp", gp);
   return {"sweep"};
@@ -180,7 +185,8 @@ void add_sweep_set(SweepSpec& spec, const std::string& argument) {
 void read_sweep_file(const std::string& path, SweepSpec& spec) {
   toml::table t;
   try {
-    t = toml::parse_file(path);
+    // read whole first: a FIFO, a device or a folder is refused, not read as an empty grid
+    t = toml::parse(core::read_input_file(path, "sweep file"), path);
   } catch (const toml::parse_error& e) {
     throw core::InputError(
         fmt::format("sweep file '{}': {} (line {})", path, e.description(), e.source().begin.line));
@@ -260,7 +266,68 @@ void read_sweep_file(const std::string& path, SweepSpec& spec) {
   }
 }
 
+namespace {
+// the key of "key=value", without the spaces around it
+std::string key_of(const std::string& kv) {
+  std::string k = kv.substr(0, kv.find('='));
+  const auto b = k.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return k.substr(b, k.find_last_not_of(" \t") - b + 1);
+}
+}  // namespace
+
+std::uint64_t sweep_size(const SweepSpec& spec) {
+  std::uint64_t n = spec.axes.empty() ? 0 : 1;
+  for (const auto& a : spec.axes) {
+    const std::uint64_t k = a.values.size();
+    n = (k != 0 && n > std::numeric_limits<std::uint64_t>::max() / k) ? std::numeric_limits<std::uint64_t>::max()
+                                                                      : n * k;
+  }
+  const std::uint64_t named = spec.cells.size();
+  n = n > std::numeric_limits<std::uint64_t>::max() - named ? std::numeric_limits<std::uint64_t>::max() : n + named;
+  return n == 0 ? 1 : n;
+}
+
+void check_sweep_size(const SweepSpec& spec, std::uint64_t max_cells) {
+  const auto n = sweep_size(spec);
+  if (n > kMaxSweepCells) {
+    throw core::InputError(fmt::format("sweep: the grid has {} cells, more than one sweep runs ({}); split it",
+                                       n == std::numeric_limits<std::uint64_t>::max() ? std::string("over 1.8e19")
+                                                                                      : std::to_string(n),
+                                       kMaxSweepCells));
+  }
+  if (max_cells > 0 && n > max_cells) {
+    throw core::InputError(fmt::format("sweep: the grid has {} cells, more than --max-cells {}: pass --yes to run "
+                                       "them all, or --max-cells {}",
+                                       n, max_cells, n));
+  }
+}
+
 std::vector<SweepCell> sweep_cells(const SweepSpec& spec) {
+  check_sweep_size(spec, 0);
+  // the seed is the runner's (--seeds, --first-seed): a cell's own run.seed would be replaced
+  // by it, and the cell mislabelled
+  const auto refuse_seed = [](const std::string& key, const std::string& where) {
+    if (key == "run.seed") {
+      throw core::InputError(fmt::format("sweep: {} sets run.seed, which every cell runs over: seeds are "
+                                         "--seeds and --first-seed", where));
+    }
+  };
+  for (const auto& a : spec.axes) refuse_seed(key_of(a.key + "="), "the grid");
+  for (const auto& s : spec.sets) refuse_seed(key_of(s), fmt::format("the setting '{}'", s));
+  for (const auto& c : spec.cells) {
+    for (const auto& s : c.sets) refuse_seed(key_of(s), fmt::format("cell '{}'", c.name));
+  }
+  // a swept key set for every cell too would be one value or the other, silently
+  for (const auto& a : spec.axes) {
+    for (const auto& s : spec.sets) {
+      if (key_of(s) == key_of(a.key + "=")) {
+        throw core::InputError(fmt::format("sweep: {} is swept and also set for every cell ('{}'): keep one of "
+                                           "them (--max-trials sets run.max_trials)",
+                                           key_of(s), s));
+      }
+    }
+  }
   std::vector<SweepCell> cells;
   if (!spec.axes.empty()) {
     std::vector<std::size_t> idx(spec.axes.size(), 0);
@@ -319,6 +386,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   if (opt.stages.empty()) throw core::InputError("sweep: the chain has no stage");
   if (opt.resume && opt.force)
     throw core::InputError("sweep: --resume and --force exclude each other");
+  check_sweep_size(spec, opt.max_cells);
   const auto cells = sweep_cells(spec);
   // every cell's settings are read and checked before anything runs or is written
   std::vector<Config> configs;
@@ -348,11 +416,11 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
     if (p[0] == "figures") return p.size() == 2 && !is_folder && b.starts_with("sweep.");
     return is_runner_file(rel, is_folder, names);
   };
-  if (!opt.resume) {
-    claim_out_dir(root, opt.force, ours,
-                  "pass --resume to continue the sweep in it (its finished runs are reused), or "
-                  "--force to replace it");
-  }
+  // held for the whole sweep, --resume too: a second sweep into the folder is refused meanwhile
+  const auto out_lock = opt.resume ? hold_out_dir(root)
+                                   : claim_out_dir(root, opt.force, ours,
+                                                   "pass --resume to continue the sweep in it (its finished "
+                                                   "runs are reused), or --force to replace it");
   std::error_code ec;
   fs::create_directories(root, ec);
   if (ec)
@@ -421,7 +489,7 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
           {"max", t.empty() ? nlohmann::json(nullptr)
                             : nlohmann::json(*std::max_element(t.begin(), t.end()))}};
       md += fmt::format("| {} | {} | {} | {} | {}–{} |\n", cell.name, to_string(stage), per_text,
-                        st["median"].dump(), st["min"].dump(), st["max"].dump());
+                        count_text(st["median"]), count_text(st["min"]), count_text(st["max"]));
       stages.push_back(std::move(st));
     }
     jcells.push_back({{"name", cell.name},
@@ -474,9 +542,8 @@ nlohmann::json run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   page += provenance_markdown(table["provenance"], base);
   write_file_atomically(root / "index.md", page);
   if (!rendered.failed.empty()) {
-    throw core::InputError(
-        fmt::format("sweep: gnuplot failed on the figure (see {}/sweep.log); the table is in {}",
-                    (root / "figures").string(), root.string()));
+    throw core::InputError(fmt::format("sweep: the figure failed: {}; the table is in {}",
+                                       fmt::join(rendered.problems, "; "), root.string()));
   }
   return table;
 }
