@@ -144,6 +144,11 @@ void RobotNode::tick(double now_s) {
   }
 }
 
+namespace {
+// the largest starting angle a TrialStart may ask for: the pole above the horizontal
+constexpr double kMaxTheta0_rad = 1.5707963267948966;
+}  // namespace
+
 void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) {
   if (sim_ == nullptr) {
     set_refused(reply, "robot: no run configured");
@@ -156,6 +161,14 @@ void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& repl
       return;
     }
     const auto& ts = req.trial_start();
+    // a message is input: a pole starts near upright, a hand at a finite home (issue 22 item 9)
+    if (!std::isfinite(ts.theta0_rad()) || std::abs(ts.theta0_rad()) > kMaxTheta0_rad ||
+        !std::isfinite(ts.home_x_m())) {
+      set_refused(reply, fmt::format("robot: cannot start the trial: TrialStart.theta0_rad = {} and home_x_m = {} "
+                                     "(a pole's starting angle is within ±{:.4f} rad, a home is finite)",
+                                     ts.theta0_rad(), ts.home_x_m(), kMaxTheta0_rad));
+      return;
+    }
     sim_->set_pole_angle(ts.theta0_rad());
     arm.deactivate();
     arm.configure();

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -172,6 +173,32 @@ TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
   robot.handle(sp, 10.2, reply);
   EXPECT_THAT(reply.robot_state().event(), HasSubstr("refused: the arm is stopped (watchdog: no set point"));
   EXPECT_EQ(reply.robot_state().truth_t_s_size(), 0);
+}
+
+// a TrialStart is input: an absurd starting angle is refused and nothing moves (issue 22 item 9)
+TEST(RobotNode, AnAbsurdTrialStartIsRefusedAndNothingMoves) {
+  EventLog log("robot");
+  log.set_echo(false);
+  RobotNode robot(experiment::NetParams{}, log);
+  pb::Hello h;
+  h.set_config_toml(experiment::to_toml(experiment::Config{}));
+  h.set_clock(pb::LOCKSTEP);
+  ASSERT_EQ(robot.open(h), "");
+  for (const double theta0 : {1e308, -1e308, std::nan(""), 2.0}) {
+    pb::Envelope req, reply;
+    req.mutable_trial_start()->set_theta0_rad(theta0);
+    robot.handle(req, 10.0, reply);
+    ASSERT_TRUE(reply.has_refused()) << theta0;
+    EXPECT_THAT(reply.refused().reason(), HasSubstr("robot: cannot start the trial: TrialStart.theta0_rad = "))
+        << theta0;
+    EXPECT_THAT(reply.refused().reason(), HasSubstr("within ±1.5708 rad")) << theta0;
+    EXPECT_NE(robot.arm_state(), pb::ARM_ACTIVE) << theta0;
+  }
+  pb::Envelope ok, reply;
+  ok.mutable_trial_start()->set_theta0_rad(0.05);
+  robot.handle(ok, 10.0, reply);
+  EXPECT_FALSE(reply.has_refused());
+  EXPECT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
 }
 
 }  // namespace
