@@ -411,11 +411,11 @@ int run_up(const UpArgs& a) {
     if (g_stop.load() && !stopping) {
       stopping = true;
       if (learner == nullptr) {
-        display.note("vrl up: stopping (Ctrl-C)");
+        display.note(g_stop_signal.load() == SIGINT ? "vrl up: stopping (Ctrl-C)" : "vrl up: stopping (SIGTERM)");
         break;
       }
       // the learner ends its trial, stops the arm and writes its files; the nodes stay up for it
-      display.note("vrl up: stopping after the learner's current trial; Ctrl-C again to stop now");
+      display.note("vrl up: stopping after the learner's current trial; " + stop_again_hint(g_stop_signal.load()));
       terminate(*learner, SIGINT);
       rc = 130;
     }

@@ -37,10 +37,14 @@ void install_stop_handlers() {
   std::signal(SIGTERM, on_signal);
 }
 
+std::string stop_again_hint(int signal) {
+  return signal == SIGINT ? "Ctrl-C again to stop now"
+                          : fmt::format("send {} again to stop now", signal == SIGTERM ? "SIGTERM" : "the signal");
+}
+
 std::string stop_pending_message(const std::string& what, double wall_s_left, int signal) {
   const std::string left = std::isfinite(wall_s_left) ? fmt::format(" (at most {:.0f} s left)", std::ceil(wall_s_left)) : "";
-  const std::string again = signal == SIGINT ? "Ctrl-C again to stop now"
-                                             : fmt::format("send {} again to stop now", signal == SIGTERM ? "SIGTERM" : "the signal");
+  const std::string again = stop_again_hint(signal);
   return fmt::format("{}stopping after this trial{}; {}", what.empty() ? "" : what + ": ", left, again);
 }
 

@@ -17,6 +17,9 @@ extern std::atomic<int> g_stop_signal;
 /// Installs the handler of SIGINT and SIGTERM that sets the flags above.
 void install_stop_handlers();
 
+/// "Ctrl-C again to stop now", or for SIGTERM "send SIGTERM again to stop now".
+std::string stop_again_hint(int signal);
+
 /// What to tell the user when a run will stop after its trial: "stopping after this trial (at
 /// most 597 s left); Ctrl-C again to stop now". `what` names the run (may be empty);
 /// `wall_s_left` may be NaN (not known yet). After SIGTERM nobody pressed Ctrl-C, so the hint

@@ -15,7 +15,7 @@
               written) and free their ports
   view VRL    vrl up --view: the learner's live view streams frames and a growing hold-time curve
               over HTTP, paced, and the run is the one vrl learn makes
-  upstop VRL  Ctrl-C twice on vrl up: the first waits for the learner's trial, the second ends the
+  upstop VRL  (upstopterm: the same with SIGTERM) Ctrl-C twice on vrl up: the first waits for the learner's trial, the second ends the
               run now, the trial void, exit 130, every file whole (and its record replays the same)
   stale VRL   issue 21 (7): a device whose stamps are 5 s old, in realtime: the learner refuses
               first (no set point reaches the robot from the stale data), and vrl up's error
@@ -442,6 +442,15 @@ def case_view(vrl, tmp):
 
 
 def case_upstop(vrl, tmp):
+    two_signals_on_up(vrl, tmp, signal.SIGINT, "Ctrl-C again to stop now")
+
+
+def case_upstopterm(vrl, tmp):
+    # SIGTERM is not Ctrl-C: the hint names the signal (issue 22 item 17)
+    two_signals_on_up(vrl, tmp, signal.SIGTERM, "send SIGTERM again to stop now")
+
+
+def two_signals_on_up(vrl, tmp, sig, hint):
     out = os.path.join(tmp, "upstop")
     # paced, so that a trial outlasts both signals; --record-io, so that the void trial is audited
     p = up(vrl, out, "--max-trials", "100000", "--view", "--view-speed", "0.1", "--record-io")
@@ -469,22 +478,24 @@ def case_upstop(vrl, tmp):
                 under_way = any(smp[1] is not None and smp[1] > 0.15 for pnl in frame.get("panels", [])
                                 for smp in pnl["samples"])
         conn.close()
-        p.send_signal(signal.SIGINT)
+        p.send_signal(sig)
         said, end = "", time.time() + 20
-        while "Ctrl-C again to stop now" not in said and time.time() < end:
+        while hint not in said and time.time() < end:
             if select.select([p.stderr], [], [], 0.5)[0]:
                 said += p.stderr.readline()
-        if "vrl up: stopping after the learner's current trial; Ctrl-C again to stop now" not in said:
-            fail(f"the first Ctrl-C said: {said!r}")
+        if "vrl up: stopping after the learner's current trial; " + hint not in said:
+            fail(f"the first {sig.name} said: {said!r}")
+        if sig != signal.SIGINT and "Ctrl-C" in said:
+            fail(f"{sig.name} was called Ctrl-C: {said!r}")
         if p.poll() is not None:
-            fail("vrl up ended at the first Ctrl-C instead of waiting for the learner's trial")
-        p.send_signal(signal.SIGINT)
+            fail(f"vrl up ended at the first {sig.name} instead of waiting for the learner's trial")
+        p.send_signal(sig)
         rc = p.wait(timeout=30)
     finally:
         if p.poll() is None:
             p.kill()
     if rc != 130:
-        fail(f"vrl up after two Ctrl-C exited {rc}: {p.stderr.read()}")
+        fail(f"vrl up after two {sig.name} exited {rc}: {p.stderr.read()}")
     summary = json.loads(read(os.path.join(out, "summary.json")))
     rows = read(os.path.join(out, "trials.csv")).splitlines()[1:]
     if not summary["interrupted"] or summary["trials"] != len(rows):
@@ -496,7 +507,7 @@ def case_upstop(vrl, tmp):
                        timeout=120)
     if r.returncode != 0 or r.stdout.count("byte for byte the recorded run's") != 3:
         fail(f"the replay of the interrupted run (exit {r.returncode}): {r.stdout}{r.stderr}")
-    print(f"two Ctrl-C: exit 130 after {len(rows)} whole trials, the void one left out, replayed the same")
+    print(f"two {sig.name}: exit 130 after {len(rows)} whole trials, the void one left out, replayed the same")
 
 
 class SpoiledDevice:
