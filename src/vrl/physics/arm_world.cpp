@@ -269,8 +269,18 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   char error[1000] = "";
   m.reset(mj_loadXML(p.model_path.c_str(), nullptr, error, sizeof(error)));
   if (!m) {
-    throw InputError(
-        fmt::format("physics: cannot load model '{}': {}", p.model_path, std::string(error)));
+    // MuJoCo's text spans lines (and may quote the file): one line, as every vrl error is
+    std::string why;
+    for (const char* c = error; *c != '\0'; ++c) {
+      const bool space = *c == '\n' || *c == '\r' || *c == '\t' || *c == ' ';
+      if (space) {
+        if (!why.empty() && why.back() != ' ') why += ' ';
+      } else if (static_cast<unsigned char>(*c) >= 0x20) {
+        why += *c;
+      }
+    }
+    while (!why.empty() && why.back() == ' ') why.pop_back();
+    throw InputError(fmt::format("physics: cannot load model '{}': {}", p.model_path, why));
   }
   d.reset(mj_makeData(m.get()));
   VRL_CHECK(d != nullptr);

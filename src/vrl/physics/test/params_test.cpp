@@ -81,6 +81,16 @@ TEST(Params, MissingOrBrokenModel) {
   std::filesystem::remove(path);
   EXPECT_THAT(msg, HasSubstr("physics: cannot load model '" + path.string() + "': "));
   EXPECT_THAT(msg, HasSubstr("nonsense"));  // MuJoCo's own text
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;  // on one line (issue 22 item 18)
+  // a file that is not XML at all: MuJoCo's parse error spans lines
+  {
+    std::ofstream out(path);
+    out << "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1::/usr/sbin:/usr/sbin/nologin\n";
+  }
+  const std::string not_xml = error_of(p);
+  std::filesystem::remove(path);
+  EXPECT_THAT(not_xml, HasSubstr("physics: cannot load model '" + path.string() + "': XML parse error"));
+  EXPECT_EQ(not_xml.find('\n'), std::string::npos) << not_xml;
 }
 
 TEST(Params, ModelMustMatchPoleSetting) {
