@@ -40,8 +40,9 @@ class Run:
 
     def wait(self, timeout=120):
         try:
-            self.stdout = self.p.stdout.read()
+            # the deadline first (stdout is a line or a table, well within a pipe's buffer)
             self.p.wait(timeout=timeout)
+            self.stdout = self.p.stdout.read()
         except subprocess.TimeoutExpired:
             self.p.kill()
             fail(f"{self.args} did not end within {timeout} s")
@@ -49,15 +50,6 @@ class Run:
         self.stderr = "".join(self.err_parts)
         self.rc = self.p.returncode
         return self
-
-    def wait_for_stderr(self, text, timeout):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if text in "".join(self.err_parts):
-                return
-            time.sleep(0.05)
-        self.p.kill()
-        fail(f"the run never said {text!r} within {timeout} s: {''.join(self.err_parts)}")
 
     def lines(self):
         return open(self.log).read().splitlines() if os.path.exists(self.log) else []

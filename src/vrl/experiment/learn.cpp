@@ -414,15 +414,18 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     bool fault = false;
     bool stop_seen = false;
     // an observation the learner must not see voids the trial (issue 22 items 6, 9)
-    const auto refuse_observation = [&](const char* when) {
+    // (the text is built only on a refusal: this runs every decision)
+    const auto refuse_observation = [&](int after_steps) {
       const auto why = implausible(obs);
       if (why.empty()) return false;
+      const std::string when =
+          after_steps == 0 ? "at the trial's start" : fmt::format("after {} control steps", after_steps);
       bad_observation = fmt::format("the {} environment gave {} {}", world.name(), why, when);
       std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
       fault = true;
       return true;
     };
-    if (env_error.empty()) refuse_observation("at the trial's start");
+    if (env_error.empty()) refuse_observation(0);
     const auto trial_start = std::chrono::steady_clock::now();
     while (env_error.empty() && !fault && steps < c.run.success_steps) {
       if (options.stop != nullptr && options.stop->load(std::memory_order_relaxed)) {
@@ -451,7 +454,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       steps += r.control_steps;
       obs = r.obs;
-      if (refuse_observation(fmt::format("after {} control steps", steps).c_str())) {
+      if (refuse_observation(steps)) {
         learner.end_time_limit();
         break;
       }

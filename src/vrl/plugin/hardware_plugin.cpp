@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <type_traits>
 
 #include "vrl/core/fnv1a.h"
 #include "vrl/safety/supervisor.h"
@@ -160,35 +161,19 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
 
   std::string_view name() const override { return inner_->name(); }
   envs::Observation reset(core::Rng& rng) override {
-    try {
-      return inner_->reset(rng);
-    } catch (const std::exception& e) {
-      throw core::InputError(prefix_ + e.what());
-    }
+    return named_call([&] { return inner_->reset(rng); });
   }
   envs::StepResult step(double u_m, core::Rng& rng) override {
-    try {
-      return inner_->step(u_m, rng);
-    } catch (const std::exception& e) {
-      throw core::InputError(prefix_ + e.what());
-    }
+    return named_call([&] { return inner_->step(u_m, rng); });
   }
   int control_steps_per_decision() const override { return inner_->control_steps_per_decision(); }
   double control_dt_s() const override { return inner_->control_dt_s(); }
   std::string_view fault() const override { return named(inner_->fault(), fault_text_); }
   void shutdown() override {
-    try {
-      inner_->shutdown();
-    } catch (const std::exception& e) {
-      throw core::InputError(prefix_ + e.what());
-    }
+    named_call([&] { return inner_->shutdown(); });
   }
   void estop(std::string_view reason) override {
-    try {
-      inner_->estop(reason);
-    } catch (const std::exception& e) {
-      throw core::InputError(prefix_ + e.what());
-    }
+    named_call([&] { return inner_->estop(reason); });
   }
   std::string_view safety_stop() const override { return named(inner_->safety_stop(), stop_text_); }
   std::int64_t late_periods() const override { return inner_->late_periods(); }
@@ -200,6 +185,18 @@ class PluginEnv final : public envs::Env, private envs::ControlObserver {
  private:
   void on_control_step(const envs::ControlSample& s) override {
     if (observer_ != nullptr) observer_->on_control_step(s);
+  }
+  // a call into the plugin, its exceptions naming the plugin; a given-up thread's stop passes
+  // as it is, so that the watchdog's driver recognises it
+  template <class F>
+  std::invoke_result_t<F&> named_call(F&& f) const {
+    try {
+      return f();
+    } catch (const safety::Abandoned&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw core::InputError(prefix_ + e.what());
+    }
   }
   // only on a fault: the text is built when it is read
   std::string_view named(std::string_view why, std::string& text) const {
