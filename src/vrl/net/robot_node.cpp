@@ -147,6 +147,8 @@ void RobotNode::tick(double now_s) {
 namespace {
 // the largest starting angle a TrialStart may ask for: the pole above the horizontal
 constexpr double kMaxTheta0_rad = 1.5707963267948966;
+// how far the hand may pass the workspace's edge before the arm is stopped: a servo's overshoot
+constexpr double kHandOvershoot_m = 0.01;
 }  // namespace
 
 void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& reply) {
@@ -163,10 +165,11 @@ void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& repl
     const auto& ts = req.trial_start();
     // a message is input: a pole starts near upright, a hand at a finite home (issue 22 item 9)
     if (!std::isfinite(ts.theta0_rad()) || std::abs(ts.theta0_rad()) > kMaxTheta0_rad ||
-        !std::isfinite(ts.home_x_m())) {
+        !(ts.home_x_m() >= local_.x_min_m && ts.home_x_m() <= local_.x_max_m)) {
       set_refused(reply, fmt::format("robot: cannot start the trial: TrialStart.theta0_rad = {} and home_x_m = {} "
-                                     "(a pole's starting angle is within ±{:.4f} rad, a home is finite)",
-                                     ts.theta0_rad(), ts.home_x_m(), kMaxTheta0_rad));
+                                     "(a pole's starting angle is within ±{:.4f} rad, a home inside the workspace "
+                                     "[{}, {}] m)",
+                                     ts.theta0_rad(), ts.home_x_m(), kMaxTheta0_rad, local_.x_min_m, local_.x_max_m));
       return;
     }
     sim_->set_pole_angle(ts.theta0_rad());
@@ -235,6 +238,14 @@ void RobotNode::handle(const pb::Envelope& req, double now_s, pb::Envelope& repl
           for (double v : truth.marker_position(physics::Marker::kHand)) out->add_truth_hand_marker_m(v);
           for (double v : truth.marker_position(physics::Marker::kPoleTip)) out->add_truth_tip_marker_m(v);
         }
+      }
+      // the set point was inside the workspace; the hand itself must be too, whatever the servo
+      // did on the way, give or take a servo's overshoot at the edge (issue 22 item 9)
+      if (arm.state() == core::Lifecycle::kActive && !(truth.hand_x_m() >= local_.x_min_m - kHandOvershoot_m &&
+                                                       truth.hand_x_m() <= local_.x_max_m + kHandOvershoot_m)) {
+        controlled_stop(false, fmt::format("the hand at x = {:.4f} m left the workspace [{}, {}] m by more than {} m",
+                                           truth.hand_x_m(), local_.x_min_m, local_.x_max_m, kHandOvershoot_m));
+        out->set_event(event_);
       }
     }
   }

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -194,11 +195,64 @@ TEST(RobotNode, AnAbsurdTrialStartIsRefusedAndNothingMoves) {
     EXPECT_THAT(reply.refused().reason(), HasSubstr("within ±1.5708 rad")) << theta0;
     EXPECT_NE(robot.arm_state(), pb::ARM_ACTIVE) << theta0;
   }
+  // a home outside the workspace is refused too
+  for (const double home : {-0.65, 0.31, std::nan(""), 1e308}) {
+    pb::Envelope req, reply;
+    req.mutable_trial_start()->set_theta0_rad(0.05);
+    req.mutable_trial_start()->set_home_x_m(home);
+    robot.handle(req, 10.0, reply);
+    ASSERT_TRUE(reply.has_refused()) << home;
+    EXPECT_THAT(reply.refused().reason(), HasSubstr("a home inside the workspace [")) << home;
+    EXPECT_NE(robot.arm_state(), pb::ARM_ACTIVE) << home;
+  }
   pb::Envelope ok, reply;
   ok.mutable_trial_start()->set_theta0_rad(0.05);
   robot.handle(ok, 10.0, reply);
   EXPECT_FALSE(reply.has_refused());
   EXPECT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
+}
+
+// every set point inside the workspace, but a servo whose gain is 45 % too high carries the hand
+// past its edge: the robot stops the arm and says why (issue 22 item 9)
+TEST(RobotNode, AHandThatLeavesTheWorkspaceStopsTheArm) {
+  EventLog log("robot");
+  log.set_echo(false);
+  experiment::NetParams n;
+  n.x_max_m = 0.1;
+  RobotNode robot(n, log);
+  experiment::Config cfg;
+  cfg.hardware.arm.servo.tracking_gain_error = 0.45;
+  pb::Hello h;
+  h.set_config_toml(experiment::to_toml(cfg));
+  h.set_clock(pb::LOCKSTEP);
+  ASSERT_EQ(robot.open(h), "");
+  pb::Envelope start, reply;
+  start.mutable_trial_start()->set_theta0_rad(0.0);
+  robot.handle(start, 0.0, reply);
+  ASSERT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
+  const double dt = cfg.timing.control_dt_s;
+  std::string event;
+  double hand_x_m = 0.0;
+  // ramp to 0.09 m at 0.25 m/s, then hold there: the hand heads for 1.45 * 0.09 = 0.13 m, past
+  // the workspace's edge at 0.1 m and the servo's 1 cm of overshoot
+  for (int k = 1; k <= 200 && robot.arm_state() == pb::ARM_ACTIVE; ++k) {
+    const double x = std::min(0.09, 0.005 * k);
+    pb::Envelope sp;
+    sp.mutable_set_point()->set_period(k);
+    sp.mutable_set_point()->set_t_s((k - 1) * dt);
+    sp.mutable_set_point()->set_x_m(x);
+    sp.mutable_set_point()->set_xdot_m_s(x < 0.09 ? 0.25 : 0.0);
+    robot.handle(sp, k * dt, reply);
+    ASSERT_TRUE(reply.has_robot_state()) << k;
+    event = reply.robot_state().event();
+    hand_x_m = reply.robot_state().hand_x_m();
+    EXPECT_TRUE(event.empty() || robot.arm_state() != pb::ARM_ACTIVE) << k << ": " << event;
+  }
+  EXPECT_EQ(robot.arm_state(), pb::ARM_STOPPED);
+  EXPECT_THAT(event, HasSubstr("left the workspace [-0.3, 0.1] m by more than 0.01 m"));
+  EXPECT_GT(hand_x_m, 0.11);
+  EXPECT_LT(hand_x_m, 0.12);
+  EXPECT_GE(log.count(), 1u);
 }
 
 }  // namespace
