@@ -39,7 +39,7 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.hardware_plugin COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/plugin_test.sh $<TARGET_FILE:vrl> $<TARGET_FILE:vrl_lab_plugin>)
   set_tests_properties(cli.hardware_plugin PROPERTIES TIMEOUT 300)
   # the fault matrix: every injected fault through vrl learn and vrl study (docs/safety.md)
-  foreach(_case normal throw hang hang_sigint hang_sigterm third_signal measure_nan measure_lie measure_drift stall void_trials study plugin_settings)
+  foreach(_case normal throw hang hang_sigint hang_sigterm third_signal measure_nan measure_lie measure_drift marker_off stall void_trials study plugin_settings)
     add_test(NAME cli.fault.${_case} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/fault_test.py ${_case}
              $<TARGET_FILE:vrl> $<TARGET_FILE:vrl_fault_plugin>)
     set_tests_properties(cli.fault.${_case} PROPERTIES TIMEOUT 600)

@@ -246,6 +246,19 @@ def case_measure_drift(vrl, plugin, tmp):
     no_set_point_after(r, "arm estop")
 
 
+def case_marker_off(vrl, plugin, tmp):
+    # the tip marker jumps 0.5 m along x mid-trial: the markers' distance is no rigid pole's, so
+    # the trial is void and says why; the next trial starts afresh
+    r = Run(vrl, plugin, tmp, "marker", "tracker.poll:offset=0.5@400",
+            ["learn", "--env", "real", "--max-trials", "6"]).wait()
+    r.expect(0, "the hand and pole-tip markers were", "is a marker off the pole?")
+    whole_run(r.out)
+    rows = [row.split(",") for row in open(os.path.join(r.out, "trials.csv")).read().splitlines()[1:]]
+    ends = [row[6] for row in rows]
+    if ends.count("fault") != 1:
+        fail(f"not exactly one void trial: {ends}")
+
+
 def case_stall(vrl, plugin, tmp):
     # a 0.5 s stall on the wall clock: the arm holds, the trial is void, the late periods are
     # counted; no burst of catch-up set points follows

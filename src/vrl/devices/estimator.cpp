@@ -123,6 +123,9 @@ void PendulumEstimator::reset() {
   window_.clear();
   have_frame_ = false;
   missing_ = total_missing_ = frames_ = 0;
+  reference_distance_m_ = 0.0;
+  implausible_ = 0;
+  implausible_distance_m_ = 0.0;
 }
 
 void PendulumEstimator::update(const TrackerFrame& frame) {
@@ -140,6 +143,17 @@ void PendulumEstimator::update(const TrackerFrame& frame) {
     ++total_missing_;
     return;
   }
+  // a rigid pole keeps its markers apart by a fixed distance: markers that sit on each other,
+  // or move apart, are a marker somewhere else than on the pole (issue 22 item 9)
+  const double dx = tip.x_m - hand.x_m, dz = tip.z_m - hand.z_m;
+  const double d = std::sqrt(dx * dx + dz * dz);
+  if (d < kMinMarkerDistance_m ||
+      (reference_distance_m_ > 0.0 && std::abs(d - reference_distance_m_) > kMaxMarkerDistanceChange * reference_distance_m_)) {
+    ++implausible_;
+    implausible_distance_m_ = d;
+    return;
+  }
+  if (reference_distance_m_ == 0.0) reference_distance_m_ = d;
   // a stale estimator restarts: the old window is too far in the past to fit through
   if (stale()) window_.clear();
   missing_ = 0;

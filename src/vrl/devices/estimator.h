@@ -190,6 +190,18 @@ class PendulumEstimator {
   std::uint64_t total_missing_frames() const { return total_missing_; }
   /// Frames consumed since reset().
   std::uint64_t frames() const { return frames_; }
+  /// Frames since reset() whose markers were closer than kMinMarkerDistance_m, or whose
+  /// distance differed from the first good frame's by more than kMaxMarkerDistanceChange of it:
+  /// no rigid pole looks like that, so they are left out and the caller treats them as a fault.
+  std::uint64_t implausible_frames() const { return implausible_; }
+  /// The marker distance of the latest implausible frame, in m.
+  double implausible_distance_m() const { return implausible_distance_m_; }
+  /// The marker distance of the first good frame since reset() (0 before it), in m.
+  double reference_distance_m() const { return reference_distance_m_; }
+  /// Markers closer than this are not on a pole the estimator can measure, in m.
+  static constexpr double kMinMarkerDistance_m = 0.05;
+  /// A rigid pole's markers keep their distance within this fraction.
+  static constexpr double kMaxMarkerDistanceChange = 0.1;
   const PendulumEstimatorParams& params() const { return params_; }
 
  private:
@@ -205,6 +217,9 @@ class PendulumEstimator {
   std::uint64_t missing_ = 0;
   std::uint64_t total_missing_ = 0;
   std::uint64_t frames_ = 0;
+  double reference_distance_m_ = 0.0;
+  std::uint64_t implausible_ = 0;
+  double implausible_distance_m_ = 0.0;
   // fit at the newest good frame
   double fit_t_ = 0.0, theta0_ = 0.0, theta_dot_ = 0.0, x0_ = 0.0, x_dot_ = 0.0;
 };

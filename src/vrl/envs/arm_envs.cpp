@@ -368,7 +368,18 @@ bool RealComposition::measure(double t_s, Observation& obs, double& x_measured_m
   return space_.measure(t_s, obs, x_measured_m);
 }
 
-std::string RealComposition::sensor_fault() const { return fault_of("tracker", input_.state(), input_.error()); }
+std::string RealComposition::sensor_fault() const {
+  auto why = fault_of("tracker", input_.state(), input_.error());
+  const auto& e = space_.estimator();
+  if (why.empty() && e.implausible_frames() > 0) {
+    why = fmt::format("tracker: the hand and pole-tip markers were {:.4f} m apart in {} frame(s) this trial, which no "
+                      "rigid pole shows (they stay at least {} m apart, within {:.0f} % of their first distance, {:.4f} m); "
+                      "is a marker off the pole?",
+                      e.implausible_distance_m(), e.implausible_frames(), devices::PendulumEstimator::kMinMarkerDistance_m,
+                      100 * devices::PendulumEstimator::kMaxMarkerDistanceChange, e.reference_distance_m());
+  }
+  return why;
+}
 
 VirtualEnv::VirtualEnv(const TaskParams& task, const TimingParams& timing, const HardwareParams& hw,
                        std::uint64_t run_seed)

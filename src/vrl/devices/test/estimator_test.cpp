@@ -328,5 +328,43 @@ TEST(PendulumEstimator, InvalidWhenFramesStopArriving) {
   EXPECT_FALSE(est.estimate(0.035 + 0.1 + 1e-6).valid);
 }
 
+// a tip marker on the hand, or one that wanders along the pole, is no pole (issue 22 item 9):
+// those frames are left out and counted, and the estimate keeps to the good ones
+TEST(PendulumEstimator, MarkersThatNoRigidPoleShowsAreCountedAndLeftOut) {
+  PendulumEstimator est(PendulumEstimatorParams{});
+  std::uint64_t seq = 0;
+  double t = 0;
+  for (int k = 0; k < 8; ++k, t += 0.005) est.update(exact_frame(t, ++seq, 0.2, 0.0));
+  EXPECT_EQ(est.implausible_frames(), 0u);
+  EXPECT_NEAR(est.reference_distance_m(), kPole, 1e-12);
+  // the tip marker on the hand (its noise only), then 15 % further out than the first frame
+  TrackerFrame on_hand = exact_frame(t, ++seq, 0.2, 0.0);
+  on_hand.markers[kTipMarker] = {1e-4, 0.0, kHingeZ - 1e-4, true};
+  est.update(on_hand);
+  t += 0.005;
+  EXPECT_EQ(est.implausible_frames(), 1u);
+  EXPECT_NEAR(est.implausible_distance_m(), std::sqrt(2.0) * 1e-4, 1e-12);
+  TrackerFrame longer = exact_frame(t, ++seq, 0.2, 0.0);
+  longer.markers[kTipMarker].z_m = kHingeZ + 1.15 * (longer.markers[kTipMarker].z_m - kHingeZ);
+  longer.markers[kTipMarker].x_m *= 1.15;
+  est.update(longer);
+  t += 0.005;
+  EXPECT_EQ(est.implausible_frames(), 2u);
+  EXPECT_NEAR(est.estimate(t).theta_rad, 0.2, 1e-9);
+  // 5 % is within a rigid pole's tolerance; a new trial forgets the count
+  TrackerFrame close = exact_frame(t, ++seq, 0.2, 0.0);
+  close.markers[kTipMarker].z_m = kHingeZ + 1.05 * (close.markers[kTipMarker].z_m - kHingeZ);
+  close.markers[kTipMarker].x_m *= 1.05;
+  est.update(close);
+  EXPECT_EQ(est.implausible_frames(), 2u);
+  est.reset();
+  EXPECT_EQ(est.implausible_frames(), 0u);
+  EXPECT_EQ(est.reference_distance_m(), 0.0);
+  // a first frame with the tip on the hand never becomes the reference
+  est.update(on_hand);
+  EXPECT_EQ(est.implausible_frames(), 1u);
+  EXPECT_EQ(est.reference_distance_m(), 0.0);
+}
+
 }  // namespace
 }  // namespace vrl::devices
