@@ -80,6 +80,8 @@ class TraceRecorder final : public envs::ControlObserver {
 };
 
 constexpr int kMaxFaultsInARow = 10;
+// how long theta may repeat itself bit for bit before the observation counts as frozen
+constexpr double kFrozenTheta_s = 2.0;
 
 std::string fault_reason(const envs::Env& env) {
   const auto why = env.fault();
@@ -88,8 +90,9 @@ std::string fault_reason(const envs::Env& env) {
 
 // The last line before the learner: a value no sensor of this task can report (not finite, or
 // past any physical pendulum and hand) is a broken sensor or link, never the learner's input.
-// The environments check their own inputs first; this catches what they let through.
-std::string implausible(const envs::Observation& o) {
+// The environments check their own inputs first; this catches what they let through. The hand
+// (and the cart it drives) is never twice the workspace out: the arm is stopped at its edge.
+std::string implausible(const envs::Observation& o, double x_max_m) {
   struct Limit {
     const char* name;
     double value;
@@ -98,7 +101,7 @@ std::string implausible(const envs::Observation& o) {
   };
   const Limit limits[] = {{"theta", o.theta_rad, 1e3, "rad"},
                           {"theta_dot", o.theta_dot_rad_s, 1e3, "rad/s"},
-                          {"x", o.x_m, 1e2, "m"},
+                          {"x", o.x_m, x_max_m, "m"},
                           {"x_dot", o.x_dot_m_s, 1e3, "m/s"}};
   for (const auto& l : limits) {
     if (!std::isfinite(l.value) || std::abs(l.value) > l.max) {
@@ -416,11 +419,30 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     // an observation the learner must not see voids the trial (issue 22 items 6, 9)
     // (the text is built only on a refusal: this runs every decision)
     const auto refuse_observation = [&](int after_steps) {
-      const auto why = implausible(obs);
+      const auto why = implausible(obs, 2 * c.hardware.safety.workspace_x_m);
       if (why.empty()) return false;
       const std::string when =
           after_steps == 0 ? "at the trial's start" : fmt::format("after {} control steps", after_steps);
       bad_observation = fmt::format("the {} environment gave {} {}", world.name(), why, when);
+      std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
+      fault = true;
+      return true;
+    };
+    // a pole under gravity never holds its angle to the last bit for seconds: a value that does is
+    // a frozen sensor or a link that repeats itself (issue 22 item 9)
+    double held_theta = obs.theta_rad;
+    int held_steps = 0;
+    const auto frozen = [&](int new_steps) {
+      if (obs.theta_rad != held_theta) {
+        held_theta = obs.theta_rad;
+        held_steps = 0;
+        return false;
+      }
+      held_steps += new_steps;
+      if (held_steps * dt < kFrozenTheta_s) return false;
+      bad_observation = fmt::format("the {} environment gave theta = {} rad unchanged for {:.2f} s after {} control steps, "
+                                    "which no pole under gravity shows: a frozen sensor or link",
+                                    world.name(), held_theta, held_steps * dt, steps);
       std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
       fault = true;
       return true;
@@ -454,7 +476,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       steps += r.control_steps;
       obs = r.obs;
-      if (refuse_observation(steps)) {
+      if (refuse_observation(steps) || frozen(r.control_steps)) {
         learner.end_time_limit();
         break;
       }
@@ -467,6 +489,10 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
         // a void trial: the data cannot be trusted, so nothing is learned from it
         learner.end_time_limit();
         fault = true;
+        if (const auto why = env.fault(); !why.empty()) {
+          std::fprintf(stderr, "\nvrl: warning: trial %d is void: %.*s\n", trial, static_cast<int>(why.size()),
+                       why.data());
+        }
         break;
       }
       reward = c.reward.alive;

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -207,6 +208,108 @@ TEST(Learn, AnImplausibleObservationVoidsTheTrialAndNeverReachesTheLearner) {
   const auto rows = lines(slurp(dir / "trials.csv"));
   ASSERT_EQ(rows.size(), 11u);
   EXPECT_EQ(rows[1], "1,3,0.06,0,0,0,fault");
+  fs::remove_all(dir);
+}
+
+// a hand reading past twice the workspace is a broken device, not a failure of the learner's
+// (issue 22 item 9: readings of 1e300 m, or of 5 m, counted as ordinary failures)
+TEST(Learn, AHandPastTheWorkspaceVoidsTheTrial) {
+  struct FarHand final : envs::Env {
+    std::string_view name() const override { return "far"; }
+    envs::Observation reset(core::Rng&) override {
+      steps = 0;
+      return {};
+    }
+    envs::StepResult step(double, core::Rng&) override {
+      envs::StepResult r;
+      r.control_steps = 1;
+      r.obs.theta_rad = 0.01 * ++steps;
+      r.obs.x_m = steps >= 2 ? 5.0 : 0.0;
+      r.status = steps >= 2 ? envs::StepStatus::kFailed : envs::StepStatus::kRunning;
+      return r;
+    }
+    int control_steps_per_decision() const override { return 1; }
+    double control_dt_s() const override { return 0.02; }
+    std::string_view fault() const override { return {}; }
+    int steps = 0;
+  } env;
+  const auto dir = fresh_dir("farhand");
+  RunOptions o;
+  o.out_dir = dir.string();
+  const auto s = run_learning(small(2), env, o);
+  EXPECT_EQ(s.faults, 2);
+  const auto rows = lines(slurp(dir / "trials.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_THAT(rows[1], testing::MatchesRegex("1,2,0\\.04,[0-9]+,[0-9]+,0,fault"));
+  fs::remove_all(dir);
+}
+
+// a plausible but frozen angle (a virtual node that repeats theta = 5e-324 while x moves) voids
+// the trial after 2 s instead of counting as a 600 s success (issue 22 item 9)
+TEST(Learn, AFrozenAngleVoidsTheTrial) {
+  struct Frozen final : envs::Env {
+    std::string_view name() const override { return "frozen"; }
+    envs::Observation reset(core::Rng&) override {
+      envs::Observation o;
+      o.theta_rad = 5e-324;
+      return o;
+    }
+    envs::StepResult step(double, core::Rng&) override {
+      envs::StepResult r;
+      r.control_steps = 1;
+      r.obs.theta_rad = 5e-324;
+      r.obs.x_dot_m_s = 0.001 * (++steps % 7);
+      return r;
+    }
+    int control_steps_per_decision() const override { return 1; }
+    double control_dt_s() const override { return 0.02; }
+    std::string_view fault() const override { return {}; }
+    int steps = 0;
+  } env;
+  const auto dir = fresh_dir("frozen");
+  RunOptions o;
+  o.out_dir = dir.string();
+  const auto s = run_learning(small(3), env, o);
+  EXPECT_EQ(s.trials, 3);
+  EXPECT_EQ(s.faults, 3);
+  EXPECT_EQ(s.first_success, 0);
+  const auto rows = lines(slurp(dir / "trials.csv"));
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_THAT(rows[1], testing::MatchesRegex("1,100,2\\.00,[0-9]+,[0-9]+,0,fault"));
+  fs::remove_all(dir);
+}
+
+// an angle that moves, even by one bit a step, is not frozen
+TEST(Learn, AnAngleThatMovesIsNotFrozen) {
+  struct Creeping final : envs::Env {
+    std::string_view name() const override { return "creeping"; }
+    envs::Observation reset(core::Rng&) override {
+      theta = 0.01;
+      return {};
+    }
+    envs::StepResult step(double, core::Rng&) override {
+      envs::StepResult r;
+      r.control_steps = 1;
+      theta = std::nextafter(theta, 1.0);
+      r.obs.theta_rad = theta;
+      if (++steps % 300 == 0) r.status = envs::StepStatus::kFailed;
+      return r;
+    }
+    int control_steps_per_decision() const override { return 1; }
+    double control_dt_s() const override { return 0.02; }
+    std::string_view fault() const override { return {}; }
+    int steps = 0;
+    double theta = 0.0;
+  } env;
+  const auto dir = fresh_dir("creeping");
+  RunOptions o;
+  o.out_dir = dir.string();
+  const auto s = run_learning(small(2), env, o);
+  EXPECT_EQ(s.trials, 2);
+  EXPECT_EQ(s.faults, 0);
+  const auto rows = lines(slurp(dir / "trials.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_THAT(rows[1], testing::MatchesRegex("1,300,6\\.00,[0-9]+,[0-9]+,0,failure"));
   fs::remove_all(dir);
 }
 
