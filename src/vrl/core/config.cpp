@@ -218,13 +218,44 @@ toml::table parse_toml_file(const std::string& path, const std::string& what) {
   return parse_toml_text(read_input_file(path, what, 16u << 20), path);
 }
 
+namespace {
+
+// toml++ garbles a quoted key when it reports a redefinition ('"lelearner".gamma' for
+// "learner".gamma): the key is named as the file writes it, from the line itself
+std::string redefinition(std::string_view text, std::size_t line_no, std::string_view description) {
+  if (description.find("cannot redefine existing") == std::string_view::npos) return {};
+  std::size_t begin = 0;
+  for (std::size_t n = 1; n < line_no && begin != std::string_view::npos; ++n) {
+    begin = text.find('\n', begin);
+    if (begin != std::string_view::npos) ++begin;
+  }
+  if (begin == std::string_view::npos) return {};
+  std::string_view line = text.substr(begin, text.find('\n', begin) - begin);
+  const auto first = line.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  line.remove_prefix(first);
+  if (line.front() == '[') {
+    const auto close = line.find(']');
+    if (close == std::string_view::npos) return {};
+    return fmt::format("the table {} is defined twice", line.substr(0, close + 1 + (line.substr(0, 2) == "[[" ? 1 : 0)));
+  }
+  const auto eq = line.find('=');
+  if (eq == std::string_view::npos) return {};
+  line = line.substr(0, eq);
+  line.remove_suffix(line.size() - line.find_last_not_of(" \t") - 1);
+  return fmt::format("the key {} is defined twice", line);
+}
+
+}  // namespace
+
 toml::table parse_toml_text(std::string_view text, const std::string& source) {
   try {
     return toml::parse(text, source);
   } catch (const toml::parse_error& e) {
     const auto& where = e.source().begin;
+    const auto twice = redefinition(text, where.line, e.description());
     throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", source, where.line, where.column,
-                                 e.description()));
+                                 twice.empty() ? std::string(e.description()) : twice));
   }
 }
 

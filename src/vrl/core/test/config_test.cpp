@@ -127,6 +127,27 @@ TEST(Config, MalformedFileNamesLine) {
   }
 }
 
+// a key or table given twice is named as the file writes it (toml++ garbles quoted keys in its
+// own text: '"lelearner".gamma'; issue 22 item 18)
+TEST(Config, AKeyGivenTwiceIsNamedAsWritten) {
+  const auto error = [](const char* text) {
+    try {
+      parse_toml_text(text, "d.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("\"learner\".gamma = 0.9\n\"learner\".gamma = 0.8\n"),
+            "d.toml:2:19: malformed TOML: the key \"learner\".gamma is defined twice");
+  EXPECT_EQ(error("[learner]\ngamma = 0.9\n  gamma\t= 0.8\n"),
+            "d.toml:3:11: malformed TOML: the key gamma is defined twice");
+  EXPECT_EQ(error("[run]\nseed = 1\n[run]\n"), "d.toml:3:1: malformed TOML: the table [run] is defined twice");
+  // other errors keep toml++'s own words
+  EXPECT_THAT(error("a = = 1\n"), HasSubstr("d.toml:1:"));
+  EXPECT_THAT(error("a = = 1\n"), testing::Not(HasSubstr("defined twice")));
+}
+
 // a config.toml says 0.3, not 0.29999999999999999, and still reads back bit for bit
 TEST(Config, WriterUsesTheShortestRoundTripFloats) {
   TomlWriter w;
