@@ -103,6 +103,10 @@ class LearnerStatus final : public experiment::RunObserver {
     announce(fmt::format("state learner trial {}/{} best {:.1f}s{}", r.trial, max_, s.best_hold_s,
                          r.fault ? " (void)" : ""));
   }
+  // how long the trial that must end first may still take, for vrl up to say (issue 22 item 17)
+  void on_stop_pending(int trial, double wall_s_left) override {
+    announce(fmt::format("stopping learner {} {}", trial, std::isfinite(wall_s_left) ? wall_s_left : -1.0));
+  }
 
  private:
   int max_;

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -29,6 +30,8 @@
 
 #include "commands.h"
 #include "net_view.h"
+#include "progress.h"
+#include "stop.h"
 #include "view_flags.h"
 #include "vrl/core/check.h"
 #include "vrl/experiment/config.h"
@@ -70,6 +73,7 @@ struct Child {
   bool alive = false;
   int status = 0;
   std::string view_line;  // the learner's "view: URL", passed on to vrl up's stdout
+  std::string stop_line;  // the learner's "stopping learner TRIAL SECONDS_LEFT", not yet said
 };
 
 std::string self_exe() {
@@ -145,6 +149,8 @@ void drain(Child& c) {
       c.state = "ready";
     } else if (line.rfind(state, 0) == 0) {
       c.state = line.substr(state.size());
+    } else if (line.rfind("vrl-node: stopping " + c.role + " ", 0) == 0) {
+      c.stop_line = line.substr(std::string("vrl-node: stopping ").size() + c.role.size() + 1);
     } else if (line.rfind("view: ", 0) == 0) {
       c.view_line = line;
     } else if (!line.empty()) {
@@ -164,7 +170,19 @@ class Display {
     if (quiet_ || line == last_) return;
     last_ = line;
     if (tty_) {
-      std::fprintf(stderr, "\r\033[K%s", line.c_str());
+      // one terminal line (issue 22 item 17): the learner's progress first, the nodes' states
+      // cut before it on a narrow terminal
+      std::vector<std::string> parts;
+      for (const auto* c : kids) {
+        auto part = fmt::format("{}: {}", c->role, c->alive ? c->state : "down");
+        if (c->role == "learner") {
+          parts.insert(parts.begin(), "[vrl up] " + part);
+        } else {
+          parts.push_back(std::move(part));
+        }
+      }
+      if (parts[0].rfind("[vrl up]", 0) != 0) parts[0] = "[vrl up] " + parts[0];
+      std::fprintf(stderr, "\r\033[K%s", fit_line(parts, terminal_columns(STDERR_FILENO)).c_str());
       open_ = true;
     } else {
       std::fprintf(stderr, "%s\n", line.c_str());
@@ -400,6 +418,17 @@ int run_up(const UpArgs& a) {
     if (learner != nullptr && !learner->view_line.empty()) {
       display.print(learner->view_line);
       learner->view_line.clear();
+    }
+    if (learner != nullptr && !learner->stop_line.empty()) {
+      // "TRIAL SECONDS" from the learner: how long the trial it finishes first may still take
+      int trial = 0;
+      double left_s = -1.0;
+      if (std::sscanf(learner->stop_line.c_str(), "%d %lf", &trial, &left_s) == 2 && trial > 0) {
+        display.note(fmt::format("vrl up: the learner finishes trial {} first{}; {}", trial,
+                                 left_s >= 0 ? fmt::format(" (at most {:.0f} s left)", std::ceil(left_s)) : "",
+                                 stop_again_hint(g_stop_signal.load())));
+      }
+      learner->stop_line.clear();
     }
     display.show(all);
     if (learner != nullptr && !learner->alive) {

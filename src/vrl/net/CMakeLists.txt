@@ -35,7 +35,7 @@ endif()
 # runs across real processes over loopback (src/vrl/net/test/process_test.py); Debian's python3
 if(VRL_BUILD_TESTS)
   set(_vrl_pt ${CMAKE_CURRENT_SOURCE_DIR}/test/process_test.py)
-  foreach(_case equal real kill tracker stall curve bridge trackerbridge sigint view orphans stallrt upstop upstopterm stale streamstop refused)
+  foreach(_case equal real kill tracker stall curve bridge trackerbridge sigint view orphans stallrt upstop upstopterm upwidth stale streamstop refused)
     add_test(NAME net.process.${_case} COMMAND /usr/bin/python3 ${_vrl_pt} ${_case} $<TARGET_FILE:vrl>)
     set_tests_properties(net.process.${_case} PROPERTIES TIMEOUT 180
       ENVIRONMENT "VRL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

@@ -15,6 +15,7 @@
               written) and free their ports
   view VRL    vrl up --view: the learner's live view streams frames and a growing hold-time curve
               over HTTP, paced, and the run is the one vrl learn makes
+  upwidth VRL vrl up's status line on an 80-column terminal fits it, the learner's progress first
   upstop VRL  (upstopterm: the same with SIGTERM) Ctrl-C twice on vrl up: the first waits for the learner's trial, the second ends the
               run now, the trial void, exit 130, every file whole (and its record replays the same)
   stale VRL   issue 21 (7): a device whose stamps are 5 s old, in realtime: the learner refuses
@@ -485,6 +486,13 @@ def two_signals_on_up(vrl, tmp, sig, hint):
                 said += p.stderr.readline()
         if "vrl up: stopping after the learner's current trial; " + hint not in said:
             fail(f"the first {sig.name} said: {said!r}")
+        # and how long the learner's trial may still take (issue 22 item 17)
+        while not re.search(r"vrl up: the learner finishes trial \d+ first \(at most \d+ s left\); " + re.escape(hint),
+                            said) and time.time() < end:
+            if select.select([p.stderr], [], [], 0.5)[0]:
+                said += p.stderr.readline()
+        if not re.search(r"vrl up: the learner finishes trial \d+ first \(at most \d+ s left\)", said):
+            fail(f"after the first {sig.name} vrl up never said how long the trial may take: {said!r}")
         if sig != signal.SIGINT and "Ctrl-C" in said:
             fail(f"{sig.name} was called Ctrl-C: {said!r}")
         if p.poll() is not None:
@@ -655,6 +663,47 @@ def case_refused(vrl, tmp):
     if "sent no readings" in err:
         fail(f"the error says no readings were sent:\n{err}")
     print(f"readings refused at the warm-up (exit {rc}):\n{err.strip()}")
+
+
+def case_upwidth(vrl, tmp):
+    # on a terminal, vrl up's status line fits it (issue 22 item 17): run under a pseudo-terminal
+    # of 80 columns and read every redraw
+    import fcntl
+    import pty
+    import struct
+    import termios
+    out = os.path.join(tmp, "width")
+    primary, secondary = pty.openpty()
+    fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+    p = subprocess.Popen([vrl, "up", "--env", "virtual", "--seed", "5", "--max-trials", "4", "--out", out],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=secondary)
+    os.close(secondary)
+    said, end = b"", time.time() + 120
+    while time.time() < end:
+        if select.select([primary], [], [], 0.5)[0]:
+            try:
+                chunk = os.read(primary, 65536)
+            except OSError:  # the terminal's other end closed
+                break
+            if not chunk:
+                break
+            said += chunk
+        elif p.poll() is not None:
+            break
+    rc = p.wait(timeout=30)
+    os.close(primary)
+    if rc != 0:
+        fail(f"vrl up on a terminal exited {rc}: {said.decode(errors='replace')}")
+    redraws = [part.replace(b"\x1b[K", b"") for line in said.split(b"\n") for part in line.split(b"\r")]
+    status = [r.decode() for r in redraws if r.startswith(b"[vrl up]")]
+    if not status:
+        fail(f"no status line on the terminal: {said.decode(errors='replace')}")
+    wide = [r for r in status if len(r) > 79]
+    if wide:
+        fail(f"{len(wide)} of {len(status)} status lines are wider than 79 columns: {wide[:3]}")
+    if not any(r.startswith("[vrl up] learner: trial") for r in status):
+        fail(f"the learner's progress never led the line: {status[-5:]}")
+    print(f"{len(status)} status lines, the widest {max(len(r) for r in status)} columns")
 
 
 if __name__ == "__main__":
