@@ -88,6 +88,7 @@ int run_study(const StudyArgs& a) {
     return progress.observer_for(c, s, st);
   };
   opt.on_stage_end = [&](const experiment::StageResult& r) { progress.stage_end(r); };
+  opt.on_plan = [&](const std::vector<experiment::Chain>& chains, int workers) { progress.plan(chains, workers); };
   // the live view, built only with --view, after the progress line so both get every event
   viewer::StudyView view(a.view, base, opt);
   nlohmann::json table;

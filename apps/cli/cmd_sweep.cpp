@@ -74,6 +74,7 @@ int run_sweep_command(const SweepArgs& a) {
     return progress.observer_for(c, s, st);
   };
   ro.on_stage_end = [&](const experiment::StageResult& r) { progress.stage_end(r); };
+  ro.on_plan = [&](const std::vector<experiment::Chain>& chains, int workers) { progress.plan(chains, workers); };
   ro.on_message = [&](const std::string& m) { progress.message(m); };
   nlohmann::json table;
   try {

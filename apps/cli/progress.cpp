@@ -98,8 +98,45 @@ void ProgressLine::finish() {
 StudyProgress::StudyProgress(int total_stages, bool quiet, std::string label)
     : total_(total_stages), quiet_(quiet), label_(std::move(label)), tty_(isatty(STDERR_FILENO) != 0) {}
 
+double StudyProgress::since_start_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void StudyProgress::plan(const std::vector<experiment::Chain>& chains, int workers) {
+  std::lock_guard<std::mutex> lock(mu_);
+  chain_stages_.clear();
+  chain_index_.clear();
+  for (const auto& c : chains) {
+    chain_index_[{c.name, c.seed}] = chain_stages_.size();
+    chain_stages_.push_back(c.stages);
+  }
+  chain_ended_.assign(chains.size(), 0);
+  clock_.emplace(chain_stages_, std::max(workers, 1));
+}
+
+std::size_t StudyProgress::chain_of(const std::string& cond, int seed) const {
+  const auto it = chain_index_.find({cond, seed});
+  return it == chain_index_.end() ? chain_stages_.size() : it->second;
+}
+
+// the stage's place in its chain: the first of its kind that has not ended
+static std::size_t stage_index(const std::vector<experiment::EnvKind>& stages, std::size_t ended,
+                               experiment::EnvKind stage) {
+  for (std::size_t i = ended; i < stages.size(); ++i) {
+    if (stages[i] == stage) return i;
+  }
+  return stages.size();
+}
+
 experiment::RunObserver* StudyProgress::observer_for(const std::string& cond, int seed, experiment::EnvKind stage) {
   std::lock_guard<std::mutex> lock(mu_);
+  if (clock_) {
+    const std::size_t c = chain_of(cond, seed);
+    if (c < chain_stages_.size()) {
+      const std::size_t i = stage_index(chain_stages_[c], chain_ended_[c], stage);
+      if (i < chain_stages_[c].size()) clock_->started(c, i, since_start_s());
+    }
+  }
   observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, experiment::to_string(stage)));
   return &observers_.back();
 }
@@ -109,6 +146,16 @@ void StudyProgress::stage_end(const experiment::StageResult& r) {
   ++done_;
   const std::string key = fmt::format("{}/s{}/{}", r.condition, r.seed, experiment::to_string(r.stage));
   running_.erase(key);
+  if (clock_) {
+    const std::size_t c = chain_of(r.condition, r.seed);
+    if (c < chain_stages_.size()) {
+      const std::size_t i = stage_index(chain_stages_[c], chain_ended_[c], r.stage);
+      if (i < chain_stages_[c].size()) {
+        clock_->finished(c, i, r.summary.wall_s, r.resumed);
+        chain_ended_[c] = i + 1;
+      }
+    }
+  }
   if (r.resumed) {
     ++resumed_;
     if (!quiet_ && !tty_) std::fprintf(stderr, "[study] %s: finished in an earlier run, reused\n", key.c_str());
@@ -135,10 +182,12 @@ void StudyProgress::draw(bool force) {
   const auto now = std::chrono::steady_clock::now();
   if (now - last_ < std::chrono::milliseconds(tty_ ? 200 : 15000) && !force) return;
   last_ = now;
-  // the ETA from the stages run here (not those reused): rough, as stages differ in length
+  // the ETA from the plan and the stages seen (StudyClock); without a plan (slurm), from the
+  // stages run here, rough, as stages differ in length
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const int ran = done_ - resumed_;
   const std::string eta = done_ >= total_ ? "done"
+                          : clock_        ? "ETA ~" + duration_text(clock_->eta_s(elapsed))
                           : ran > 0       ? "ETA ~" + duration_text(elapsed / ran * (total_ - done_))
                                           : "ETA --";
   std::vector<std::string> parts = {fmt::format("[{}] {} of {} stages done, {}", label_, done_, total_, eta)};

@@ -6,12 +6,14 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "vrl/experiment/learn.h"
+#include "vrl/experiment/schedule.h"
 #include "vrl/experiment/study.h"
 
 namespace vrl::cli {
@@ -51,6 +53,9 @@ class StudyProgress {
   /// A line of its own (the engine's: a Slurm job's id, ...), printed even when quiet.
   void message(const std::string& text);
   experiment::RunObserver* observer_for(const std::string& cond, int seed, experiment::EnvKind stage);
+  /// The chains in the order they start and how many run at once (RunnerOptions::on_plan): the
+  /// ETA then comes from experiment::StudyClock, else from the mean stage so far.
+  void plan(const std::vector<experiment::Chain>& chains, int workers);
   /// Every stage's end, run or taken from an earlier run (StudyOptions::on_stage_end).
   void stage_end(const experiment::StageResult& r);
   int resumed_count() const { return resumed_; }
@@ -70,6 +75,13 @@ class StudyProgress {
   void stop_pending(const std::string& key, double wall_s_left);
   void draw(bool force);  // with mu_ held
 
+  // the chain of (condition, seed), and the stages of each that have ended
+  std::size_t chain_of(const std::string& cond, int seed) const;
+  std::optional<experiment::StudyClock> clock_;
+  std::map<std::pair<std::string, int>, std::size_t> chain_index_;
+  std::vector<std::vector<experiment::EnvKind>> chain_stages_;
+  std::vector<std::size_t> chain_ended_;
+  double since_start_s() const;
   int total_;
   bool quiet_;
   std::string label_;

@@ -27,6 +27,7 @@
 #include "vrl/core/files.h"
 #include "vrl/experiment/figures.h"
 #include "vrl/experiment/provenance.h"
+#include "vrl/experiment/schedule.h"
 #include "vrl/learning/model_file.h"
 
 namespace vrl::experiment {
@@ -133,11 +134,12 @@ std::vector<StageResult> finished_stages(const Chain& chain, const fs::path& roo
 
 RunnerResult run_local(const std::vector<Chain>& chains_in, const RunnerOptions& opt) {
   const fs::path root = opt.out_dir;
-  // the longest chains first, so the workers finish together
-  std::vector<Chain> chains = chains_in;
-  std::stable_sort(chains.begin(), chains.end(), [](const Chain& a, const Chain& b) {
-    return a.stages.size() > b.stages.size();
-  });
+  // the longest chains first, so that the workers finish together: the study's wall time is
+  // bound by its longest chain (issue 26)
+  std::vector<std::vector<EnvKind>> stages;
+  for (const auto& c : chains_in) stages.push_back(c.stages);
+  std::vector<Chain> chains;
+  for (const std::size_t i : longest_first(stages)) chains.push_back(chains_in[i]);
   std::vector<StageResult> results;
   std::mutex mu;
   std::size_t next = 0;
@@ -204,6 +206,7 @@ RunnerResult run_local(const std::vector<Chain>& chains_in, const RunnerOptions&
   const int jobs = static_cast<int>(
       std::min<std::size_t>(static_cast<std::size_t>(opt.jobs > 0 ? opt.jobs : core::usable_cpus()),
                             std::max<std::size_t>(1, chains.size())));
+  if (opt.on_plan) opt.on_plan(chains, jobs);
   std::vector<std::thread> pool;
   std::string no_thread;
   for (int i = 0; i < jobs; ++i) {

@@ -72,6 +72,9 @@ struct RunnerOptions {
   std::function<std::shared_ptr<envs::Env>(const Config&, nlohmann::json& summary_extra)> make_env;
   /// A stage has ended (run, or taken from its folder).
   std::function<void(const StageResult&)> on_stage_end;
+  /// Local engine: the chains in the order they start (the longest first, longest_first in
+  /// schedule.h) and how many run at once, before the first one starts (for an ETA).
+  std::function<void(const std::vector<Chain>&, int workers)> on_plan;
   /// A line for the user (slurm: the job's id, failed tasks).
   std::function<void(const std::string&)> on_message;
 };

@@ -134,6 +134,7 @@ nlohmann::json run_table1(const Config& base, const StudyOptions& opt) {
   ro.observer_for = opt.observer_for;
   ro.control_observer_for = opt.control_observer_for;
   ro.on_stage_end = opt.on_stage_end;
+  ro.on_plan = opt.on_plan;
   ro.on_message = opt.on_message;
   ro.make_env = opt.make_env;
   const auto t_start = std::chrono::steady_clock::now();

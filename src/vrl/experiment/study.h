@@ -63,6 +63,8 @@ struct StudyOptions {
   /// Called when a stage's run has returned (met the stop rule, reached the cap, interrupted),
   /// or, with resume, when a finished stage has been taken from its folder.
   std::function<void(const StageResult&)> on_stage_end;
+  /// Local engine: the chains in the order they start and how many run at once (RunnerOptions).
+  std::function<void(const std::vector<Chain>&, int workers)> on_plan;
 };
 
 /// Runs every condition for every seed (in parallel, one chain per worker), then writes

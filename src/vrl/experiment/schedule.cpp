@@ -1,0 +1,125 @@
+#include "vrl/experiment/schedule.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "vrl/core/check.h"
+
+namespace vrl::experiment {
+
+std::vector<StageKind> stage_kinds(const std::vector<EnvKind>& stages) {
+  std::vector<StageKind> out;
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    out.push_back({stages[i], i == 0 ? std::nullopt : std::optional<EnvKind>(stages[i - 1])});
+  }
+  return out;
+}
+
+double prior_stage_s(const StageKind& k) {
+  // means of the main job's stages over seeds 1-5, two chains at once on two cores: the mean,
+  // not the median, as the ETA adds them up (docs/performance.md, "The study's order and its ETA")
+  if (!k.after) {
+    switch (k.stage) {
+      case EnvKind::kSim: return 0.5;
+      case EnvKind::kVirtual: return 52.7;
+      case EnvKind::kReal: return 63.1;
+    }
+  }
+  if (k.stage == EnvKind::kReal) return *k.after == EnvKind::kVirtual ? 79.3 : 44.3;
+  // a later stage that is not the real one: as long as a first stage of its kind, at most
+  return prior_stage_s({k.stage, std::nullopt});
+}
+
+namespace {
+double chain_prior_s(const std::vector<EnvKind>& stages) {
+  double s = 0;
+  for (const auto& k : stage_kinds(stages)) s += prior_stage_s(k);
+  return s;
+}
+}  // namespace
+
+std::vector<std::size_t> longest_first(const std::vector<std::vector<EnvKind>>& chains) {
+  std::vector<double> length;
+  for (const auto& c : chains) length.push_back(chain_prior_s(c));
+  std::vector<std::size_t> order(chains.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return length[a] > length[b]; });
+  return order;
+}
+
+StudyClock::StudyClock(std::vector<std::vector<EnvKind>> chains, int workers)
+    : workers_(workers),
+      next_(chains.size(), 0),
+      started_at_(chains.size(), std::numeric_limits<double>::quiet_NaN()) {
+  VRL_CHECK(workers >= 1);
+  for (const auto& c : chains) chains_.push_back(stage_kinds(c));
+}
+
+void StudyClock::started(std::size_t chain, std::size_t stage, double t_s) {
+  VRL_CHECK(chain < chains_.size() && stage < chains_[chain].size());
+  next_[chain] = stage;
+  started_at_[chain] = t_s;
+}
+
+void StudyClock::finished(std::size_t chain, std::size_t stage, double wall_s, bool reused) {
+  VRL_CHECK(chain < chains_.size() && stage < chains_[chain].size());
+  next_[chain] = stage + 1;
+  started_at_[chain] = std::numeric_limits<double>::quiet_NaN();
+  if (std::isfinite(wall_s) && wall_s >= 0) done_.push_back({chains_[chain][stage], wall_s, reused});
+}
+
+double StudyClock::expected_s(const StageKind& kind) const {
+  // this machine and this config against the main job's, as far as the finished stages tell
+  double seen = 0, prior = 0, same = 0;
+  int n = 0;
+  for (const auto& d : done_) {
+    seen += d.wall_s;
+    prior += prior_stage_s(d.kind);
+    if (d.kind == kind) {
+      same += d.wall_s;
+      ++n;
+    }
+  }
+  const double scaled = prior_stage_s(kind) * (prior > 0 && seen > 0 ? seen / prior : 1.0);
+  // the kind's own mean, drawn towards the scaled prior while it rests on few stages: the first
+  // ones to finish are the short ones
+  constexpr double kPriorWeight = 2.0;
+  return (same + kPriorWeight * scaled) / (n + kPriorWeight);
+}
+
+double StudyClock::eta_s(double now_s) const {
+  // when each busy worker is free again, from now
+  std::vector<double> free_at;
+  std::vector<std::size_t> waiting;
+  for (std::size_t c = 0; c < chains_.size(); ++c) {
+    const auto& stages = chains_[c];
+    if (next_[c] >= stages.size()) continue;
+    if (next_[c] == 0 && !std::isfinite(started_at_[c])) {
+      waiting.push_back(c);
+      continue;
+    }
+    double left = 0;
+    for (std::size_t i = next_[c]; i < stages.size(); ++i) {
+      const double e = expected_s(stages[i]);
+      if (i == next_[c] && std::isfinite(started_at_[c])) {
+        // a stage past its expected length ends soon, but not at once
+        left += std::max(e - (now_s - started_at_[c]), 0.1 * e);
+      } else {
+        left += e;
+      }
+    }
+    free_at.push_back(left);
+  }
+  while (free_at.size() < static_cast<std::size_t>(workers_)) free_at.push_back(0.0);
+  // the chains not started, in the runner's order, each on the first worker free
+  for (const std::size_t c : waiting) {
+    double total = 0;
+    for (const auto& k : chains_[c]) total += expected_s(k);
+    *std::min_element(free_at.begin(), free_at.end()) += total;
+  }
+  return *std::max_element(free_at.begin(), free_at.end());
+}
+
+}  // namespace vrl::experiment
