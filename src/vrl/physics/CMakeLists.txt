@@ -15,7 +15,6 @@ endif()
 add_library(vrl_physics arm_world.cpp servo_model.cpp)
 add_library(vrl::physics ALIAS vrl_physics)
 target_link_libraries(vrl_physics PUBLIC vrl::core PRIVATE mujoco::mujoco fmt::fmt)
-target_compile_definitions(vrl_physics PRIVATE VRL_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 vrl_test(physics_test test/servo_test.cpp test/servo_model_test.cpp test/pole_test.cpp test/params_test.cpp
          test/alloc_test.cpp test/geom_test.cpp LIBS vrl::physics)

@@ -11,13 +11,11 @@
 
 #include <fmt/format.h>
 
+#include "vrl/core/data_dir.h"
 #include "vrl/core/portable_math.h"
 #include "vrl/core/check.h"
 #include "vrl/core/units.h"
 
-#ifndef VRL_MODELS_DIR
-#error "VRL_MODELS_DIR must name the models/ folder"
-#endif
 
 namespace vrl::physics {
 
@@ -179,7 +177,7 @@ void validate(const ArmParams& p) {
 }
 
 std::string bundled_model_path(bool with_pole) {
-  return std::string(VRL_MODELS_DIR) + (with_pole ? "/arm_pole.xml" : "/arm.xml");
+  return core::data_path(with_pole ? "models/arm_pole.xml" : "models/arm.xml");
 }
 
 struct ArmWorld::Impl {

@@ -69,7 +69,8 @@ struct ArmParams {
 /// Checks that need the model (workspace limits) happen in the ArmWorld constructor.
 void validate(const ArmParams& params);
 
-/// Absolute path of a model shipped in the repository's models/ folder.
+/// The path of a bundled model: models/ in vrl's data folder (core::data_dir). Throws
+/// core::InputError when that folder is not found.
 std::string bundled_model_path(bool with_pole);
 
 /// Sites a simulated motion tracker can see.

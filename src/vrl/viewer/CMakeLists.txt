@@ -5,8 +5,6 @@ pkg_check_modules(httplib REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(vrl_viewer live_view.cpp run_view.cpp study_view.cpp recorder.cpp replay.cpp http_server.cpp)
 add_library(vrl::viewer ALIAS vrl_viewer)
 target_link_libraries(vrl_viewer PUBLIC vrl::experiment PRIVATE PkgConfig::httplib Threads::Threads)
-# where the page lives unless VRL_WEB_DIR says otherwise
-target_compile_definitions(vrl_viewer PRIVATE VRL_WEB_DIR_DEFAULT="${PROJECT_SOURCE_DIR}/web")
 
 vrl_test(viewer_test UNITY test/seqlock_test.cpp test/viewer_test.cpp test/study_view_test.cpp test/http_server_test.cpp LIBS vrl::viewer PkgConfig::httplib)
 

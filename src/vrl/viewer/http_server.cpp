@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "vrl/core/check.h"
+#include "vrl/core/data_dir.h"
 
 namespace vrl::viewer::detail {
 namespace fs = std::filesystem;
@@ -199,7 +200,7 @@ bool HttpServer::Server::process_and_close_socket(socket_t sock) {
 
 std::string locate_web_dir() {
   const char* env = std::getenv("VRL_WEB_DIR");
-  const std::string dir = (env != nullptr && *env != '\0') ? std::string(env) : std::string(VRL_WEB_DIR_DEFAULT);
+  const std::string dir = (env != nullptr && *env != '\0') ? std::string(env) : core::data_path("web");
   if (!fs::is_regular_file(fs::path(dir) / "public" / "index.html")) {
     throw core::InputError(fmt::format(
         "the view's web folder '{}' has no public/index.html (set VRL_WEB_DIR to vrl's web/ folder)", dir));

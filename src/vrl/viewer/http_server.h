@@ -16,7 +16,7 @@ struct Scene;
 
 namespace vrl::viewer::detail {
 
-/// The page's folder: $VRL_WEB_DIR when set, else the source tree's web/. Throws
+/// The page's folder: $VRL_WEB_DIR when set, else web/ in vrl's data folder (core::data_dir). Throws
 /// core::InputError when it holds no public/index.html.
 std::string locate_web_dir();
 

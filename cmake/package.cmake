@@ -1,0 +1,17 @@
+# `cpack` in the build folder: a Debian package of the install (vrl_<version>_amd64.deb) under
+# /usr, its library dependencies found by dpkg-shlibdeps (docs/install.md)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME vrl)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_CONTACT "vrl developers <vrl@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "robot task learning by reinforcement learning in virtual space")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# what no library link tells: the figures' gnuplot, the Python package's interpreter and numpy;
+# a lab's plugin or program needs the headers of vrl's dependencies (Recommends)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "gnuplot-nox | gnuplot, python3, python3-numpy")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "libeigen3-dev, libfmt-dev, libtomlplusplus-dev, nlohmann-json3-dev, libmujoco-dev, libsleef-dev, pkg-config, cmake, g++")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-pandas")
+include(CPack)
