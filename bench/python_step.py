@@ -5,6 +5,7 @@
    min-jerk planner written here in pure Python (the same arithmetic as src/vrl/tasks and
    src/vrl/robot), both returning Gymnasium's 5-tuple with a NumPy observation.
 2. vrl.learn against `vrl learn` for the same run (wall time, process start included for the CLI).
+3. Two threads stepping two environments against one (step() releases the GIL).
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_step.py [--steps N] [--trials N]
 """
@@ -101,13 +102,48 @@ def loop(env, n, reset, wrap):
     return (time.perf_counter() - t0) / n
 
 
+def threads(name, n, k):
+    """Decisions per second of k threads, each stepping its own environment n times."""
+    import threading
+    envs = [vrl.make(name) for _ in range(k)]
+    for i, e in enumerate(envs):
+        e.reset(seed=i + 1)
+    start = threading.Barrier(k + 1)
+
+    def run(e):
+        start.wait()
+        obs, _ = e.reset(seed=1)
+        for _ in range(n):
+            obs, _, terminated, truncated, _ = e.step(float(policy(obs)))
+            if terminated or truncated:
+                obs, _ = e.reset()
+
+    ts = [threading.Thread(target=run, args=(e,)) for e in envs]
+    for t in ts:
+        t.start()
+    start.wait()
+    t0 = time.perf_counter()
+    for t in ts:
+        t.join()
+    return k * n / (time.perf_counter() - t0)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200000)
     ap.add_argument("--trials", type=int, default=None, help="sim run's trial cap (default: the stop rule)")
     ap.add_argument("--virtual-trials", type=int, default=40)
     ap.add_argument("--vrl", default=str(ROOT / "build" / "bin" / "vrl"))
+    ap.add_argument("--threads-only", action="store_true", help="only the two-thread figure")
     args = ap.parse_args()
+
+    # step() runs without the GIL: two threads on two real-task environments, against one
+    n = max(args.steps // 100, 200)
+    one, two = threads("real", n, 1), threads("real", n, 2)
+    print(f"real environment, decisions per second: one thread {one:.0f}, two threads on two "
+          f"environments {two:.0f} together ({two / one:.2f}x)")
+    if args.threads_only:
+        return
 
     # the pure-Python eq. (1) is the binding's: one trial side by side
     env, py = vrl.make("sim"), PurePythonSim()

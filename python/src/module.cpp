@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "vrl/core/build_info.h"
 #include "vrl/core/check.h"
 #include "vrl/core/rng.h"
 #include "vrl/experiment/config.h"
@@ -97,7 +98,12 @@ class EnvCore {
       // first trial after reset(seed=s) is the first trial of `vrl learn --seed s`
       build(*seed);
     }
-    obs_ = env_->reset(env_rng_);
+    {
+      // the world runs without the GIL: other Python threads (another environment) go on
+      const Busy busy(*this);
+      py::gil_scoped_release release;
+      obs_ = env_->reset(env_rng_);
+    }
     steps_ = 0;
     running_ = true;
     py::dict info;
@@ -112,7 +118,12 @@ class EnvCore {
     if (!running_)
       throw std::runtime_error("the trial has ended (or not begun): call reset() first");
     const double u = to_action(action);
-    const auto r = env_->step(u, env_rng_);
+    envs::StepResult r;
+    {
+      const Busy busy(*this);
+      py::gil_scoped_release release;
+      r = env_->step(u, env_rng_);
+    }
     obs_ = r.obs;
     steps_ += r.control_steps;
     const bool terminated = r.status == envs::StepStatus::kFailed;
@@ -136,6 +147,16 @@ class EnvCore {
   const experiment::Config& config() const { return c_; }
 
  private:
+  // an environment is one thread's at a time: a second thread's call is refused, never raced
+  struct Busy {
+    explicit Busy(EnvCore& e) : env(e) {
+      if (env.busy_.exchange(true)) throw std::runtime_error("the environment is in use by another thread");
+    }
+    ~Busy() { env.busy_.store(false); }
+    Busy(const Busy&) = delete;
+    Busy& operator=(const Busy&) = delete;
+    EnvCore& env;
+  };
   void build(std::int64_t seed) {
     c_.run.seed = seed;
     env_ = experiment::make_env(c_);
@@ -188,6 +209,7 @@ class EnvCore {
   envs::Observation obs_;
   int steps_ = 0;
   bool running_ = false;
+  std::atomic<bool> busy_{false};
 };
 
 // Calls the Python callback after every trial and watches for Ctrl-C, with the GIL released
@@ -203,10 +225,11 @@ class PyObserver final : public experiment::RunObserver {
     py::dict row;
     row["trial"] = r.trial;
     row["steps"] = r.steps;
-    row["hold_s"] = r.hold_s;
+    // the row as trials.csv has it (and pandas reads it): hold_s with its two decimals, success 0/1
+    row["hold_s"] = std::stod(fmt::format("{:.2f}", r.hold_s));
     row["units_critic"] = r.units_critic;
     row["units_actor"] = r.units_actor;
-    row["success"] = r.success;
+    row["success"] = r.success ? 1 : 0;
     row["end"] = r.fault ? "fault" : (r.success ? "success" : "failure");
     try {
       callback_(row);
@@ -314,7 +337,7 @@ class PyModel {
     // a copy as C-ordered doubles when it is anything else: the values are read as given
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(states);
     if (!a || a.ndim() != 2 || a.shape(1) != learning::kStateDim) {
-      raise_value("states must be an (N, 4) array of (theta, theta_dot, x, x_dot), got " +
+      raise_value("states must be an (N, 4) array of (theta, theta_dot, x, x_dot), or one state of shape (4,), got " +
                   (a ? "shape " + shape_text(a) : std::string("no array")));
     }
     const auto n = a.shape(0);
@@ -361,6 +384,7 @@ class PyModel {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "vrl's C++ core; use the vrl package";
+  m.attr("__version__") = std::string(core::version());
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);

@@ -62,9 +62,13 @@ def test_seeding():
     env.reset(seed=3)
     e, _ = env.reset()
     assert not np.array_equal(c, d) and np.array_equal(d, e)
-    # the first reset without a seed uses the config's run.seed
-    f, _ = vrl.make("sim", set={"run.seed": 3}).reset()
-    assert np.array_equal(f, a)
+    # a first reset without a seed draws one from fresh entropy, as Gymnasium's do: two copies
+    # differ (a vector environment's would otherwise stay clones), and info says which seed
+    f, f_info = vrl.make("sim").reset()
+    g, g_info = vrl.make("sim").reset()
+    assert f_info["seed"] != g_info["seed"] and not np.array_equal(f, g)
+    h, _ = vrl.make("sim").reset(seed=f_info["seed"])
+    assert np.array_equal(f, h)
     # theta ~ N(0, 1 deg), everything else at rest
     assert a[1:].tolist() == [0.0, 0.0, 0.0] and 0 < abs(a[0]) < np.radians(5)
 

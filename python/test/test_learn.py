@@ -72,10 +72,10 @@ def test_callback_gets_every_trials_row(tmp_path):
     vrl.learn(env="sim", seed=5, max_trials=12, out=tmp_path / "r", callback=rows.append)
     run = vrl.load_run(tmp_path / "r")
     assert [r["trial"] for r in rows] == list(range(1, 13))
-    # hold_s as computed; trials.csv writes it with 2 decimals
+    # the rows of trials.csv as pandas reads them, value for value and type for type
     file_rows = run.trials.to_dict("records")
-    assert [r.pop("hold_s") for r in rows] == pytest.approx([r.pop("hold_s") for r in file_rows], abs=0.005)
-    assert rows == [{**r, "success": bool(r["success"])} for r in file_rows]
+    assert rows == file_rows
+    assert [type(r["success"]) for r in rows] == [int] * 12
 
 
 def test_callback_error_ends_the_run_with_files_complete(tmp_path):

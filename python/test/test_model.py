@@ -72,6 +72,10 @@ def test_inputs_are_read_as_given(sim_run):
     s32 = s.astype(np.float32)
     assert_bits(model.value(s32), model.value(s32.astype(np.float64)))
     assert model.value(np.empty((0, 4))).shape == (0,)
+    # one state of shape (4,) gives a float, the same bits as its (1, 4) row
+    one = model.value(s[0])
+    assert isinstance(one, float) and one == v[0]
+    assert model.action(list(s[0])) == model.action(s[:1])[0]
 
 
 def test_model_arrays_and_header(sim_run):
@@ -86,7 +90,7 @@ def test_model_arrays_and_header(sim_run):
 
 
 @pytest.mark.parametrize("bad, message", [
-    (np.zeros(4), r"states must be an \(N, 4\) array .* got shape \(4,\)"),
+    (np.zeros(5), r"states must be an \(N, 4\) array .* got shape \(5,\)"),
     (np.zeros((3, 5)), r"got shape \(3, 5\)"),
     ([[0, 0, np.nan, 0]], r"states\[0, 2\] is not finite \(nan\)"),
     ([[0, 0, 0, 1e300]], r"states\[0, 3\] = 1e\+300 is too far out for the basis"),

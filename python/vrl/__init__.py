@@ -14,13 +14,18 @@ Errors in vrl's checks surface as ValueError (a bad config, value or model file)
 
 import json as _json
 import os as _os
+
+import numpy as _np
 import warnings as _warnings
 
 from . import _core
 from ._env import Box, Env, make, overrides as _overrides
+
+#: vrl's version, as `vrl --version` gives it (the release and the commit it was built from)
+__version__ = _core.__version__
 from ._runs import Run, Study, load_run, load_study
 
-__all__ = ["Box", "Env", "Model", "Run", "Study", "learn", "load_run", "load_study", "make"]
+__all__ = ["__version__", "Box", "Env", "Model", "Run", "Study", "learn", "load_run", "load_study", "make"]
 
 
 def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None, out=None,
@@ -76,12 +81,21 @@ class Model:
         return cls(_core.ModelCore(_os.fspath(path), cfg))
 
     def value(self, states):
-        """V(s) for an (N, 4) array of states (theta rad, theta_dot rad/s, x m, x_dot m/s)."""
-        return self._core.value(states)
+        """V(s) for an (N, 4) array of states (theta rad, theta_dot rad/s, x m, x_dot m/s), or
+        a float for one state of shape (4,)."""
+        return self._eval(self._core.value, states)
 
     def action(self, states):
-        """The mean action u(s) in m (eq. (8) without exploration noise), for (N, 4) states."""
-        return self._core.action(states)
+        """The mean action u(s) in m (eq. (8) without exploration noise), for (N, 4) states,
+        or a float for one state of shape (4,)."""
+        return self._eval(self._core.action, states)
+
+    @staticmethod
+    def _eval(f, states):
+        a = _np.asarray(states) if not isinstance(states, _np.ndarray) else states
+        if a.ndim == 1 and a.shape == (4,):
+            return float(f(a.reshape(1, 4))[0])
+        return f(states)
 
     @property
     def units(self):

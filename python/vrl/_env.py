@@ -69,7 +69,9 @@ class Env(_Base):
     the end of the decision (x_command_m, x_measured_m), its time t_s and the control steps run.
 
     reset(seed=s) rebuilds the environment seeded as the first trial of `vrl learn --seed s`;
-    a first reset without a seed uses the config's run.seed.
+    a first reset without a seed draws one from fresh entropy, as Gymnasium's environments do
+    (so that the copies in a vector environment differ), and says which in info["seed"]; later
+    unseeded resets continue its stream.
     """
 
     metadata = {"render_modes": []}
@@ -77,6 +79,7 @@ class Env(_Base):
 
     def __init__(self, core):
         self._core = core
+        self._seeded = False
         cfg = core.config
         self.name = cfg.env
         self.control_dt_s = cfg.control_dt_s
@@ -95,7 +98,15 @@ class Env(_Base):
             super().reset(seed=seed)  # gymnasium's np_random, which its checker inspects
         if options:
             raise ValueError(f"reset options are not supported (got {sorted(options)})")
-        return self._core.reset(None if seed is None else int(seed))
+        drawn = None
+        if seed is None and not self._seeded:
+            drawn = seed = int(np.random.SeedSequence().entropy % 2**63)
+        if seed is not None:
+            self._seeded = True
+        obs, info = self._core.reset(None if seed is None else int(seed))
+        if drawn is not None:
+            info["seed"] = drawn
+        return obs, info
 
     def step(self, action):
         return self._core.step(action)
