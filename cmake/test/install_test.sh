@@ -14,6 +14,11 @@ trap 'rm -rf "$tmp"' EXIT
 prefix=$tmp/prefix
 fail() { echo "FAIL: $*"; exit 1; }
 
+# the trees are hidden in a mount namespace of the test's own: a machine that allows none skips
+if ! unshare --mount --propagation private true 2> "$tmp/unshare.log"; then
+  echo "SKIP: no private mount namespace here (unshare: $(cat "$tmp/unshare.log")); needs root"
+  exit 77
+fi
 cmake --install "$build" --prefix "$prefix" > "$tmp/install.log" || fail "cmake --install: $(tail -5 "$tmp/install.log")"
 for f in bin/vrl include/vrl/experiment/learn.h include/vrl/plugin/hardware_plugin.h lib/libvrl_core.a \
          lib/cmake/vrl/vrlConfig.cmake lib/cmake/vrl/vrlConfigVersion.cmake lib/cmake/vrl/vrlTargets.cmake \
