@@ -4,6 +4,7 @@
 //   BM_DataMovement/K     the bytes the basis must touch (4 reads, 1 write per unit), no maths
 //   BM_Decision/K         one whole learner decision (evaluate, TD update, traces, action)
 //   BM_LearningRun        pendulum control steps per second of a whole learning run
+//   BM_LearnerLoop<L>     the same loop without files, vrl's learner and a plain one
 
 #include <benchmark/benchmark.h>
 
@@ -14,6 +15,8 @@
 #include "vrl/core/rng.h"
 #include "vrl/experiment/learn.h"
 #include "vrl/learning/actor_critic.h"
+#include "vrl/envs/sim_env.h"
+#include "plain_learner.h"
 
 namespace {
 
@@ -121,5 +124,68 @@ void BM_LearningRun(benchmark::State& st) {
   st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_LearningRun)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// vrl's learner against the same learner written plainly (plain_learner.h), each driving
+// vrl's sim environment through run_learning's loop without its files: pendulum control steps
+// per second over 1500 trials or the stop rule (issue 26's goal: vrl at least 3x the plain one)
+struct VrlLearner {
+  explicit VrlLearner(const vrl::learning::LearnerParams& p) : ac(p, vrl::learning::Model{}) {}
+  void begin_trial() { ac.begin_trial(); }
+  double decide(const State& s, double reward, vrl::core::Rng& rng) { return ac.decide(s, reward, rng).u_m; }
+  void end_failure(double reward, const State& s) { ac.end_failure(reward, s); }
+  std::size_t units() const { return static_cast<std::size_t>(ac.model().size()); }
+  vrl::learning::ActorCritic ac;
+};
+struct PlainLearner {
+  explicit PlainLearner(const vrl::learning::LearnerParams& p) : l(p) {}
+  void begin_trial() { l.begin_trial(); }
+  double decide(const State& s, double reward, vrl::core::Rng& rng) { return l.decide(s, reward, rng); }
+  void end_failure(double reward, const State&) { l.end_failure(reward); }
+  std::size_t units() const { return l.units(); }
+  vrl::bench::PlainLearner l;
+};
+
+template <class L>
+void BM_LearnerLoop(benchmark::State& st) {
+  const vrl::experiment::Config c;
+  std::int64_t steps = 0;
+  double trials = 0, units = 0;
+  for (auto _ : st) {
+    vrl::envs::SimEnv env(c.task, c.timing);
+    vrl::core::Rng master(static_cast<std::uint64_t>(c.run.seed));
+    auto env_rng = master.split();
+    auto rng = master.split();
+    L learner(c.learner);
+    int streak = 0, trial = 0;
+    for (; trial < 1500 && streak < c.run.successes_to_stop; ++trial) {
+      learner.begin_trial();
+      auto obs = env.reset(env_rng);
+      double reward = c.reward.alive;
+      int n = 0;
+      bool failed = false;
+      while (n < c.run.success_steps) {
+        const double u = learner.decide({obs.theta_rad, obs.theta_dot_rad_s, obs.x_m, obs.x_dot_m_s}, reward, rng);
+        const auto r = env.step(u, env_rng);
+        n += r.control_steps;
+        obs = r.obs;
+        if (r.status == vrl::envs::StepStatus::kFailed) {
+          learner.end_failure(c.reward.failure, {obs.theta_rad, obs.theta_dot_rad_s, obs.x_m, obs.x_dot_m_s});
+          failed = true;
+          break;
+        }
+        reward = c.reward.alive;
+      }
+      streak = failed ? 0 : streak + 1;
+      steps += n;
+    }
+    trials += trial;
+    units += static_cast<double>(learner.units());
+  }
+  st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+  st.counters["trials"] = benchmark::Counter(trials, benchmark::Counter::kAvgIterations);
+  st.counters["units"] = benchmark::Counter(units, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK_TEMPLATE(BM_LearnerLoop, VrlLearner)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_TEMPLATE(BM_LearnerLoop, PlainLearner)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

@@ -17,20 +17,28 @@ std::vector<StageKind> stage_kinds(const std::vector<EnvKind>& stages) {
   return out;
 }
 
-double prior_stage_s(const StageKind& k) {
-  // means of the main job's stages over seeds 1-5, two chains at once on two cores: the mean,
-  // not the median, as the ETA adds them up (docs/performance.md, "The study's order and its ETA")
+namespace {
+// the main job's stages over seeds 1-5, two chains at once on two cores, in s: the mean (what
+// the ETA adds up) and the median (what a typical stage takes; the first to finish are typical)
+// (docs/performance.md, "The study's order and its ETA")
+struct Prior {
+  double mean_s, median_s;
+};
+Prior prior(const StageKind& k) {
   if (!k.after) {
     switch (k.stage) {
-      case EnvKind::kSim: return 0.5;
-      case EnvKind::kVirtual: return 52.7;
-      case EnvKind::kReal: return 63.1;
+      case EnvKind::kSim: return {0.5, 0.4};
+      case EnvKind::kVirtual: return {52.7, 51.1};
+      case EnvKind::kReal: return {63.1, 60.1};
     }
   }
-  if (k.stage == EnvKind::kReal) return *k.after == EnvKind::kVirtual ? 79.3 : 44.3;
+  if (k.stage == EnvKind::kReal) return *k.after == EnvKind::kVirtual ? Prior{79.3, 46.1} : Prior{44.3, 40.6};
   // a later stage that is not the real one: as long as a first stage of its kind, at most
-  return prior_stage_s({k.stage, std::nullopt});
+  return prior({k.stage, std::nullopt});
 }
+}  // namespace
+
+double prior_stage_s(const StageKind& k) { return prior(k).mean_s; }
 
 namespace {
 double chain_prior_s(const std::vector<EnvKind>& stages) {
@@ -70,23 +78,32 @@ void StudyClock::finished(std::size_t chain, std::size_t stage, double wall_s, b
   if (std::isfinite(wall_s) && wall_s >= 0) done_.push_back({chains_[chain][stage], wall_s, reused});
 }
 
+double StudyClock::scale() const {
+  // this machine and this config against the main job's: the median of the finished stages'
+  // times over their kind's median, once there are enough to say (stages under a second say
+  // nothing)
+  std::vector<double> ratios;
+  for (const auto& d : done_) {
+    if (prior(d.kind).median_s >= 1.0) ratios.push_back(d.wall_s / prior(d.kind).median_s);
+  }
+  if (ratios.size() < kStagesToScale) return 1.0;
+  std::sort(ratios.begin(), ratios.end());
+  const std::size_t n = ratios.size();
+  return n % 2 == 1 ? ratios[n / 2] : 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]);
+}
+
 double StudyClock::expected_s(const StageKind& kind) const {
-  // this machine and this config against the main job's, as far as the finished stages tell
-  double seen = 0, prior = 0, same = 0;
+  double same = 0;
   int n = 0;
   for (const auto& d : done_) {
-    seen += d.wall_s;
-    prior += prior_stage_s(d.kind);
     if (d.kind == kind) {
       same += d.wall_s;
       ++n;
     }
   }
-  const double scaled = prior_stage_s(kind) * (prior > 0 && seen > 0 ? seen / prior : 1.0);
-  // the kind's own mean, drawn towards the scaled prior while it rests on few stages: the first
-  // ones to finish are the short ones
+  // the kind's own mean, drawn towards its scaled prior while it rests on few stages
   constexpr double kPriorWeight = 2.0;
-  return (same + kPriorWeight * scaled) / (n + kPriorWeight);
+  return (same + kPriorWeight * prior(kind).mean_s * scale()) / (n + kPriorWeight);
 }
 
 double StudyClock::eta_s(double now_s) const {
@@ -104,8 +121,9 @@ double StudyClock::eta_s(double now_s) const {
     for (std::size_t i = next_[c]; i < stages.size(); ++i) {
       const double e = expected_s(stages[i]);
       if (i == next_[c] && std::isfinite(started_at_[c])) {
-        // a stage past its expected length ends soon, but not at once
-        left += std::max(e - (now_s - started_at_[c]), 0.1 * e);
+        // a stage past its expected length is a long one: it is taken to run half as long again
+        const double elapsed = now_s - started_at_[c];
+        left += std::max(e - elapsed, 0.5 * elapsed);
       } else {
         left += e;
       }

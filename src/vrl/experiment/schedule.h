@@ -31,11 +31,12 @@ double prior_stage_s(const StageKind& kind);
 std::vector<std::size_t> longest_first(const std::vector<std::vector<EnvKind>>& chains);
 
 /// A study's expected time to finish, from its plan and the stages it has seen: a stage's
-/// expected length is the mean of the stages of its kind that finished (here, or in the run a
-/// resumed stage was reused from), drawn towards its prior scaled by how long all finished
-/// stages took against theirs (with the weight of two stages); the chains left are laid onto the
-/// workers as the runner does, each taking the first free one. Not thread-safe: the caller
-/// serialises.
+/// expected length is the mean of the finished stages of its kind (here, or in the run a resumed
+/// stage was reused from) drawn towards its prior (with the weight of two stages); the priors
+/// are scaled by the median of the finished stages' times over their kind's typical time once
+/// five have finished; a running stage past its expected length is taken to run half as long
+/// again; the chains left are laid onto the workers as the runner does, each taking the first
+/// free one. Not thread-safe: the caller serialises.
 class StudyClock {
  public:
   /// `chains`: each chain's stages, in the order the runner starts the chains; `workers`: how
@@ -52,6 +53,9 @@ class StudyClock {
   double eta_s(double now_s) const;
   /// The expected length of a stage of `kind`, in s.
   double expected_s(const StageKind& kind) const;
+  /// The factor the priors are scaled by (1 until kStagesToScale stages have finished).
+  double scale() const;
+  static constexpr std::size_t kStagesToScale = 5;
 
  private:
   struct Done {

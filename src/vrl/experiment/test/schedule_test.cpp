@@ -29,58 +29,60 @@ TEST(Schedule, TheLongestChainStartsFirst) {
   EXPECT_EQ(same, (std::vector<std::size_t>{2, 0, 1, 3}));
 }
 
-// with nothing seen, the ETA lays the priors onto the workers; each finished stage replaces
-// its kind's prior, and the others are rescaled by how the finished ones compared
+// with nothing seen, the ETA lays the priors onto the workers
 TEST(Schedule, TheEtaLaysTheChainsOntoTheWorkers) {
   const double r = prior_stage_s({K::kReal, std::nullopt});
   const double s = prior_stage_s({K::kSim, std::nullopt});
   const double rs = prior_stage_s({K::kReal, K::kSim});
-  // one worker: everything in a row
   StudyClock one({{K::kReal}, {K::kSim, K::kReal}}, 1);
   EXPECT_DOUBLE_EQ(one.eta_s(0), r + s + rs);
-  // two workers: the two chains side by side
   StudyClock two({{K::kReal}, {K::kSim, K::kReal}}, 2);
   EXPECT_DOUBLE_EQ(two.eta_s(0), std::max(r, s + rs));
-  // the sim stage took twice its prior: its kind is now known, the others scaled by 2
-  two.started(1, 0, 0.0);
+  // both chains under way; the sim stage ended after 3 s: its kind's mean moves a third of the
+  // way to it (a prior weighs two stages), and the real stage after it is still to come
   two.started(0, 0, 0.0);
-  two.finished(1, 0, 2 * s, false);
-  EXPECT_DOUBLE_EQ(two.expected_s({K::kSim, std::nullopt}), 2 * s);
-  EXPECT_DOUBLE_EQ(two.expected_s({K::kReal, K::kSim}), 2 * rs);
-  EXPECT_DOUBLE_EQ(two.eta_s(2 * s), std::max(2 * r - 2 * s, 2 * rs));
-  // a stage past its expected length is expected to end soon, never in the past
-  EXPECT_DOUBLE_EQ(two.eta_s(100 * r), std::max(0.1 * 2 * r, 2 * rs));
-  two.started(1, 1, 2 * s);
-  two.finished(1, 1, 2 * rs, false);
-  two.finished(0, 0, 2 * r, false);
-  EXPECT_EQ(two.eta_s(3 * r), 0.0);
+  two.started(1, 0, 0.0);
+  two.finished(1, 0, 3.0, false);
+  EXPECT_DOUBLE_EQ(two.expected_s({K::kSim, std::nullopt}), (3.0 + 2 * s) / 3);
+  EXPECT_DOUBLE_EQ(two.eta_s(3.0), std::max(r - 3.0, rs));
+  two.started(1, 1, 3.0);
+  two.finished(1, 1, rs, false);
+  two.finished(0, 0, r, false);
+  EXPECT_EQ(two.eta_s(r), 0.0);
+}
+
+// a running stage past its expected length is a long one: half as long again, never "now"
+TEST(Schedule, AStagePastItsExpectedLengthRunsHalfAsLongAgain) {
+  const double r = prior_stage_s({K::kReal, std::nullopt});
+  StudyClock c({{K::kReal}}, 1);
+  c.started(0, 0, 10.0);
+  EXPECT_DOUBLE_EQ(c.eta_s(10.0 + 0.25 * r), 0.75 * r);
+  EXPECT_DOUBLE_EQ(c.eta_s(10.0 + 3 * r), 1.5 * r);
+}
+
+// the machine or the config is slower than the main job's: after five finished stages the
+// priors scale by their median ratio, for the kinds not seen too
+TEST(Schedule, FiveFinishedStagesScaleThePriors) {
+  const double r = prior_stage_s({K::kReal, std::nullopt});
+  const double v = prior_stage_s({K::kVirtual, std::nullopt});
+  StudyClock c({{K::kReal}, {K::kReal}, {K::kReal}, {K::kReal}, {K::kReal}, {K::kVirtual}}, 1);
+  // typical real stages take 60.1 s in the main job (their median); these take twice that
+  for (std::size_t i = 0; i < 4; ++i) c.finished(i, 0, 2 * 60.1, false);
+  EXPECT_EQ(c.scale(), 1.0);  // four say nothing yet
+  c.finished(4, 0, 2 * 60.1, false);
+  EXPECT_DOUBLE_EQ(c.scale(), 2.0);
+  EXPECT_DOUBLE_EQ(c.expected_s({K::kVirtual, std::nullopt}), 2 * v);
+  EXPECT_DOUBLE_EQ(c.expected_s({K::kReal, std::nullopt}), (5 * 2 * 60.1 + 2 * 2 * r) / 7);
+  EXPECT_DOUBLE_EQ(c.eta_s(0), 2 * v);
 }
 
 // a reused stage (--resume) costs nothing now but tells how long its kind takes
 TEST(Schedule, AReusedStageIsHistory) {
+  const double r = prior_stage_s({K::kReal, std::nullopt});
   StudyClock c({{K::kReal}, {K::kReal}}, 1);
   c.finished(0, 0, 42.0, true);
-  EXPECT_DOUBLE_EQ(c.expected_s({K::kReal, std::nullopt}), 42.0);
-  EXPECT_DOUBLE_EQ(c.eta_s(0), 42.0);
-}
-
-// a kind's length is the mean of its stages once several have finished; a kind not seen yet
-// takes its prior, scaled as the seen ones compared with theirs
-TEST(Schedule, AKindsLengthIsTheMeanOfItsStagesDrawnToItsScaledPrior) {
-  const double s = prior_stage_s({K::kSim, std::nullopt});
-  const double r = prior_stage_s({K::kReal, std::nullopt});
-  StudyClock c({{K::kSim}, {K::kSim}, {K::kSim}, {K::kReal}}, 1);
-  c.finished(0, 0, 1.0, false);
-  c.finished(1, 0, 100.0, false);
-  c.finished(2, 0, 2.0, false);
-  EXPECT_DOUBLE_EQ(c.expected_s({K::kSim, std::nullopt}), 103.0 / 3);
-  EXPECT_DOUBLE_EQ(c.expected_s({K::kReal, std::nullopt}), r * 103.0 / (3 * s));
-  // one short stage of a kind moves its estimate a third of the way from the scaled prior
-  StudyClock d({{K::kReal}, {K::kSim}, {K::kSim}}, 1);
-  d.finished(1, 0, 2 * s, false);
-  d.finished(0, 0, r, false);
-  const double scale = (2 * s + r) / (s + r);
-  EXPECT_DOUBLE_EQ(d.expected_s({K::kSim, std::nullopt}), (2 * s + 2 * s * scale) / 3);
+  EXPECT_DOUBLE_EQ(c.expected_s({K::kReal, std::nullopt}), (42.0 + 2 * r) / 3);
+  EXPECT_DOUBLE_EQ(c.eta_s(0), (42.0 + 2 * r) / 3);
 }
 
 }  // namespace
