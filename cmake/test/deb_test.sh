@@ -9,6 +9,10 @@ set -euo pipefail
 build=$(realpath "$1")
 fail() { echo "FAIL: $*"; exit 1; }
 [ "$(id -u)" = 0 ] || { echo "SKIP: installing a package needs root"; exit 77; }
+# one package test on the machine at a time (two copies of the suite at once install the same
+# package): the second waits for the first's removal
+exec 9> /var/lock/vrl-deb-test.lock
+flock -w 600 9 || fail "another vrl package test held /var/lock/vrl-deb-test.lock for 600 s"
 if dpkg-query -W -f='${Status}' vrl 2>/dev/null | grep -q "install ok installed"; then
   echo "SKIP: a vrl package is installed already; the test does not replace it"
   exit 77

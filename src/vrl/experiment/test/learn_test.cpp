@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <vector>
 #include <nlohmann/json.hpp>
@@ -175,27 +176,42 @@ TEST(Learn, AnEarlyStopReportsTheSavedModelsUnits) {
   for (const auto& d : {a, b}) fs::remove_all(d);
 }
 
+// a world whose every step is `script`'s of the step count in the trial (1, 2, ...): the tests
+// of what the learner may be shown
+class ScriptedEnv final : public envs::Env {
+ public:
+  ScriptedEnv(std::string name, std::function<envs::StepResult(int)> script, envs::Observation start = {})
+      : name_(std::move(name)), script_(std::move(script)), start_(start) {}
+  std::string_view name() const override { return name_; }
+  envs::Observation reset(core::Rng&) override {
+    steps_ = 0;
+    return start_;
+  }
+  envs::StepResult step(double, core::Rng&) override {
+    envs::StepResult r = script_(++steps_);
+    r.control_steps = 1;
+    return r;
+  }
+  int control_steps_per_decision() const override { return 1; }
+  double control_dt_s() const override { return 0.02; }
+  std::string_view fault() const override { return {}; }
+
+ private:
+  std::string name_;
+  std::function<envs::StepResult(int)> script_;
+  envs::Observation start_;
+  int steps_ = 0;
+};
+
 // a world (a peer, a plugin, a record) that reports values no pendulum has: every trial is void,
 // the learner never sees them (no invariant fails), and the run ends naming the value (issue 22
 // items 6 and 9)
 TEST(Learn, AnImplausibleObservationVoidsTheTrialAndNeverReachesTheLearner) {
-  struct Absurd final : envs::Env {
-    std::string_view name() const override { return "absurd"; }
-    envs::Observation reset(core::Rng&) override {
-      steps = 0;
-      return {};
-    }
-    envs::StepResult step(double, core::Rng&) override {
-      envs::StepResult r;
-      r.control_steps = 1;
-      r.obs.theta_dot_rad_s = ++steps >= 3 ? 1e300 : 0.01;
-      return r;
-    }
-    int control_steps_per_decision() const override { return 1; }
-    double control_dt_s() const override { return 0.02; }
-    std::string_view fault() const override { return {}; }
-    int steps = 0;
-  } env;
+  ScriptedEnv env("absurd", [](int step) {
+    envs::StepResult r;
+    r.obs.theta_dot_rad_s = step >= 3 ? 1e300 : 0.01;
+    return r;
+  });
   const auto dir = fresh_dir("absurd");
   RunOptions o;
   o.out_dir = dir.string();
@@ -214,25 +230,13 @@ TEST(Learn, AnImplausibleObservationVoidsTheTrialAndNeverReachesTheLearner) {
 // a hand reading past twice the workspace is a broken device, not a failure of the learner's
 // (issue 22 item 9: readings of 1e300 m, or of 5 m, counted as ordinary failures)
 TEST(Learn, AHandPastTheWorkspaceVoidsTheTrial) {
-  struct FarHand final : envs::Env {
-    std::string_view name() const override { return "far"; }
-    envs::Observation reset(core::Rng&) override {
-      steps = 0;
-      return {};
-    }
-    envs::StepResult step(double, core::Rng&) override {
-      envs::StepResult r;
-      r.control_steps = 1;
-      r.obs.theta_rad = 0.01 * ++steps;
-      r.obs.x_m = steps >= 2 ? 5.0 : 0.0;
-      r.status = steps >= 2 ? envs::StepStatus::kFailed : envs::StepStatus::kRunning;
-      return r;
-    }
-    int control_steps_per_decision() const override { return 1; }
-    double control_dt_s() const override { return 0.02; }
-    std::string_view fault() const override { return {}; }
-    int steps = 0;
-  } env;
+  ScriptedEnv env("far", [](int step) {
+    envs::StepResult r;
+    r.obs.theta_rad = 0.01 * step;
+    r.obs.x_m = step >= 2 ? 5.0 : 0.0;
+    r.status = step >= 2 ? envs::StepStatus::kFailed : envs::StepStatus::kRunning;
+    return r;
+  });
   const auto dir = fresh_dir("farhand");
   RunOptions o;
   o.out_dir = dir.string();
@@ -247,25 +251,17 @@ TEST(Learn, AHandPastTheWorkspaceVoidsTheTrial) {
 // a plausible but frozen angle (a virtual node that repeats theta = 5e-324 while x moves) voids
 // the trial after 2 s instead of counting as a 600 s success (issue 22 item 9)
 TEST(Learn, AFrozenAngleVoidsTheTrial) {
-  struct Frozen final : envs::Env {
-    std::string_view name() const override { return "frozen"; }
-    envs::Observation reset(core::Rng&) override {
-      envs::Observation o;
-      o.theta_rad = 5e-324;
-      return o;
-    }
-    envs::StepResult step(double, core::Rng&) override {
-      envs::StepResult r;
-      r.control_steps = 1;
-      r.obs.theta_rad = 5e-324;
-      r.obs.x_dot_m_s = 0.001 * (++steps % 7);
-      return r;
-    }
-    int control_steps_per_decision() const override { return 1; }
-    double control_dt_s() const override { return 0.02; }
-    std::string_view fault() const override { return {}; }
-    int steps = 0;
-  } env;
+  envs::Observation start;
+  start.theta_rad = 5e-324;
+  ScriptedEnv env(
+      "frozen",
+      [](int step) {
+        envs::StepResult r;
+        r.obs.theta_rad = 5e-324;
+        r.obs.x_dot_m_s = 0.001 * (step % 7);
+        return r;
+      },
+      start);
   const auto dir = fresh_dir("frozen");
   RunOptions o;
   o.out_dir = dir.string();
@@ -281,26 +277,14 @@ TEST(Learn, AFrozenAngleVoidsTheTrial) {
 
 // an angle that moves, even by one bit a step, is not frozen
 TEST(Learn, AnAngleThatMovesIsNotFrozen) {
-  struct Creeping final : envs::Env {
-    std::string_view name() const override { return "creeping"; }
-    envs::Observation reset(core::Rng&) override {
-      theta = 0.01;
-      return {};
-    }
-    envs::StepResult step(double, core::Rng&) override {
-      envs::StepResult r;
-      r.control_steps = 1;
-      theta = std::nextafter(theta, 1.0);
-      r.obs.theta_rad = theta;
-      if (++steps % 300 == 0) r.status = envs::StepStatus::kFailed;
-      return r;
-    }
-    int control_steps_per_decision() const override { return 1; }
-    double control_dt_s() const override { return 0.02; }
-    std::string_view fault() const override { return {}; }
-    int steps = 0;
-    double theta = 0.0;
-  } env;
+  double theta = 0.01;
+  ScriptedEnv env("creeping", [&theta](int step) {
+    envs::StepResult r;
+    theta = std::nextafter(theta, 1.0);
+    r.obs.theta_rad = theta;
+    if (step % 300 == 0) r.status = envs::StepStatus::kFailed;
+    return r;
+  });
   const auto dir = fresh_dir("creeping");
   RunOptions o;
   o.out_dir = dir.string();

@@ -149,16 +149,21 @@ TEST(RemoteEnv, RealtimeSetPointsDoNotWaitForASlowLearner) {
   for (const auto& t : env.timing().records()) EXPECT_GE(t.wake_late_s, -1e-3);
 }
 
+// a lockstep session of `cfg` opened on `robot`: "" or why it was refused
+std::string open_lockstep(RobotNode& robot, const experiment::Config& cfg = {}) {
+  pb::Hello h;
+  h.set_config_toml(experiment::to_toml(cfg));
+  h.set_clock(pb::LOCKSTEP);
+  return robot.open(h);
+}
+
 TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
   EventLog log("robot");
   log.set_echo(false);
   experiment::NetParams n;
   n.watchdog_s = 0.05;
   RobotNode robot(n, log);
-  pb::Hello h;
-  h.set_config_toml(experiment::to_toml(experiment::Config{}));
-  h.set_clock(pb::LOCKSTEP);
-  ASSERT_EQ(robot.open(h), "");
+  ASSERT_EQ(open_lockstep(robot), "");
   pb::Envelope req, reply;
   req.mutable_trial_start()->set_theta0_rad(0.0);
   robot.handle(req, 10.0, reply);
@@ -181,10 +186,7 @@ TEST(RobotNode, AnAbsurdTrialStartIsRefusedAndNothingMoves) {
   EventLog log("robot");
   log.set_echo(false);
   RobotNode robot(experiment::NetParams{}, log);
-  pb::Hello h;
-  h.set_config_toml(experiment::to_toml(experiment::Config{}));
-  h.set_clock(pb::LOCKSTEP);
-  ASSERT_EQ(robot.open(h), "");
+  ASSERT_EQ(open_lockstep(robot), "");
   for (const double theta0 : {1e308, -1e308, std::nan(""), 2.0}) {
     pb::Envelope req, reply;
     req.mutable_trial_start()->set_theta0_rad(theta0);
@@ -222,10 +224,7 @@ TEST(RobotNode, AHandThatLeavesTheWorkspaceStopsTheArm) {
   RobotNode robot(n, log);
   experiment::Config cfg;
   cfg.hardware.arm.servo.tracking_gain_error = 0.45;
-  pb::Hello h;
-  h.set_config_toml(experiment::to_toml(cfg));
-  h.set_clock(pb::LOCKSTEP);
-  ASSERT_EQ(robot.open(h), "");
+  ASSERT_EQ(open_lockstep(robot, cfg), "");
   pb::Envelope start, reply;
   start.mutable_trial_start()->set_theta0_rad(0.0);
   robot.handle(start, 0.0, reply);
