@@ -203,6 +203,18 @@ class ScriptedEnv final : public envs::Env {
   int steps_ = 0;
 };
 
+// `trials` trials of the default learner on `env` in a fresh folder: the summary and trials.csv's
+// lines
+std::pair<RunSummary, std::vector<std::string>> scripted_run(const std::string& name, int trials, envs::Env& env) {
+  const auto dir = fresh_dir(name);
+  RunOptions o;
+  o.out_dir = dir.string();
+  const auto s = run_learning(small(trials), env, o);
+  auto rows = lines(slurp(dir / "trials.csv"));
+  fs::remove_all(dir);
+  return {s, rows};
+}
+
 // a world (a peer, a plugin, a record) that reports values no pendulum has: every trial is void,
 // the learner never sees them (no invariant fails), and the run ends naming the value (issue 22
 // items 6 and 9)
@@ -237,15 +249,10 @@ TEST(Learn, AHandPastTheWorkspaceVoidsTheTrial) {
     r.status = step >= 2 ? envs::StepStatus::kFailed : envs::StepStatus::kRunning;
     return r;
   });
-  const auto dir = fresh_dir("farhand");
-  RunOptions o;
-  o.out_dir = dir.string();
-  const auto s = run_learning(small(2), env, o);
+  const auto [s, rows] = scripted_run("farhand", 2, env);
   EXPECT_EQ(s.faults, 2);
-  const auto rows = lines(slurp(dir / "trials.csv"));
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_THAT(rows[1], testing::MatchesRegex("1,2,0\\.04,[0-9]+,[0-9]+,0,fault"));
-  fs::remove_all(dir);
 }
 
 // a plausible but frozen angle (a virtual node that repeats theta = 5e-324 while x moves) voids
@@ -262,17 +269,12 @@ TEST(Learn, AFrozenAngleVoidsTheTrial) {
         return r;
       },
       start);
-  const auto dir = fresh_dir("frozen");
-  RunOptions o;
-  o.out_dir = dir.string();
-  const auto s = run_learning(small(3), env, o);
+  const auto [s, rows] = scripted_run("frozen", 3, env);
   EXPECT_EQ(s.trials, 3);
   EXPECT_EQ(s.faults, 3);
   EXPECT_EQ(s.first_success, 0);
-  const auto rows = lines(slurp(dir / "trials.csv"));
   ASSERT_EQ(rows.size(), 4u);
   EXPECT_THAT(rows[1], testing::MatchesRegex("1,100,2\\.00,[0-9]+,[0-9]+,0,fault"));
-  fs::remove_all(dir);
 }
 
 // an angle that moves, even by one bit a step, is not frozen
@@ -285,16 +287,11 @@ TEST(Learn, AnAngleThatMovesIsNotFrozen) {
     if (step % 300 == 0) r.status = envs::StepStatus::kFailed;
     return r;
   });
-  const auto dir = fresh_dir("creeping");
-  RunOptions o;
-  o.out_dir = dir.string();
-  const auto s = run_learning(small(2), env, o);
+  const auto [s, rows] = scripted_run("creeping", 2, env);
   EXPECT_EQ(s.trials, 2);
   EXPECT_EQ(s.faults, 0);
-  const auto rows = lines(slurp(dir / "trials.csv"));
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_THAT(rows[1], testing::MatchesRegex("1,300,6\\.00,[0-9]+,[0-9]+,0,failure"));
-  fs::remove_all(dir);
 }
 
 // a learner that parts from its record is bad input, not a fault of the world: the error

@@ -149,6 +149,13 @@ TEST(RemoteEnv, RealtimeSetPointsDoNotWaitForASlowLearner) {
   for (const auto& t : env.timing().records()) EXPECT_GE(t.wake_late_s, -1e-3);
 }
 
+// a robot node with the limits `n` and a log that does not echo
+struct QuietRobot {
+  explicit QuietRobot(const experiment::NetParams& n = {}) : robot(n, (log.set_echo(false), log)) {}
+  EventLog log{"robot"};
+  RobotNode robot;
+};
+
 // a lockstep session of `cfg` opened on `robot`: "" or why it was refused
 std::string open_lockstep(RobotNode& robot, const experiment::Config& cfg = {}) {
   pb::Hello h;
@@ -158,11 +165,10 @@ std::string open_lockstep(RobotNode& robot, const experiment::Config& cfg = {}) 
 }
 
 TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
-  EventLog log("robot");
-  log.set_echo(false);
   experiment::NetParams n;
   n.watchdog_s = 0.05;
-  RobotNode robot(n, log);
+  QuietRobot q(n);
+  auto& robot = q.robot;
   ASSERT_EQ(open_lockstep(robot), "");
   pb::Envelope req, reply;
   req.mutable_trial_start()->set_theta0_rad(0.0);
@@ -172,7 +178,7 @@ TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
   EXPECT_EQ(robot.arm_state(), pb::ARM_ACTIVE);
   robot.tick(10.1);
   EXPECT_EQ(robot.arm_state(), pb::ARM_STOPPED);
-  EXPECT_EQ(log.count(), 1u);
+  EXPECT_EQ(q.log.count(), 1u);
   // no motion while stopped, and the reply says why
   pb::Envelope sp;
   sp.mutable_set_point()->set_period(1);
@@ -183,9 +189,8 @@ TEST(RobotNode, WatchdogStopsTheArmWhenSetPointsStop) {
 
 // a TrialStart is input: an absurd starting angle is refused and nothing moves (issue 22 item 9)
 TEST(RobotNode, AnAbsurdTrialStartIsRefusedAndNothingMoves) {
-  EventLog log("robot");
-  log.set_echo(false);
-  RobotNode robot(experiment::NetParams{}, log);
+  QuietRobot q;
+  auto& robot = q.robot;
   ASSERT_EQ(open_lockstep(robot), "");
   for (const double theta0 : {1e308, -1e308, std::nan(""), 2.0}) {
     pb::Envelope req, reply;
@@ -217,11 +222,10 @@ TEST(RobotNode, AnAbsurdTrialStartIsRefusedAndNothingMoves) {
 // every set point inside the workspace, but a servo whose gain is 45 % too high carries the hand
 // past its edge: the robot stops the arm and says why (issue 22 item 9)
 TEST(RobotNode, AHandThatLeavesTheWorkspaceStopsTheArm) {
-  EventLog log("robot");
-  log.set_echo(false);
   experiment::NetParams n;
   n.x_max_m = 0.1;
-  RobotNode robot(n, log);
+  QuietRobot q(n);
+  auto& robot = q.robot;
   experiment::Config cfg;
   cfg.hardware.arm.servo.tracking_gain_error = 0.45;
   ASSERT_EQ(open_lockstep(robot, cfg), "");
@@ -251,7 +255,7 @@ TEST(RobotNode, AHandThatLeavesTheWorkspaceStopsTheArm) {
   EXPECT_THAT(event, HasSubstr("left the workspace [-0.3, 0.1] m by more than 0.01 m"));
   EXPECT_GT(hand_x_m, 0.11);
   EXPECT_LT(hand_x_m, 0.12);
-  EXPECT_GE(log.count(), 1u);
+  EXPECT_GE(q.log.count(), 1u);
 }
 
 }  // namespace
