@@ -172,7 +172,12 @@ void validate(const ArmParams& p) {
   if (p.model_path.empty()) throw InputError("physics: model_path is empty");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(p.model_path, ec)) {
-    throw InputError(fmt::format("physics: model file '{}' not found", p.model_path));
+    // a folder, a FIFO or a device is named as such (issue 22 item 12), not as missing
+    const bool there = std::filesystem::exists(p.model_path, ec);
+    throw InputError(fmt::format("physics: model file '{}' {}", p.model_path,
+                                 !there ? "not found"
+                                 : std::filesystem::is_directory(p.model_path, ec) ? "is a folder, not a model file"
+                                                                                   : "is not a regular file"));
   }
 }
 

@@ -70,6 +70,11 @@ TEST(Params, MissingOrBrokenModel) {
   ArmParams p = arm_params(false);
   p.model_path = "x.xml";
   EXPECT_EQ(error_of(p), "physics: model file 'x.xml' not found");
+  // a folder or a device is named as what it is
+  p.model_path = std::filesystem::temp_directory_path().string();
+  EXPECT_EQ(error_of(p), "physics: model file '" + p.model_path + "' is a folder, not a model file");
+  p.model_path = "/dev/zero";
+  EXPECT_EQ(error_of(p), "physics: model file '/dev/zero' is not a regular file");
 
   const auto path = std::filesystem::temp_directory_path() / ("vrl_physics_broken_model_" + std::to_string(::getpid()) + ".xml");
   {
