@@ -47,6 +47,8 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/vrl.pc DESTINATION ${CMAKE_INSTALL_LIB
 # the data
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vrl/models)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vrl/configs)
+# the protocol, for bridges (vrl_bridge generates its message module from it)
+install(FILES ${PROJECT_SOURCE_DIR}/proto/vrl_net.proto DESTINATION ${CMAKE_INSTALL_DATADIR}/vrl/proto)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/public/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vrl/web/public)
 # uPlot, from npm (web/package.json), when it was installed: the view draws its curves without it
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/node_modules/uplot/dist/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vrl/web/node_modules/uplot/dist
@@ -54,7 +56,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/node_modules/uplot/dist/ DESTINATION
 
 # the build folder is laid out as a prefix too: build/bin/vrl finds build/share/vrl
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share/vrl)
-foreach(_d models configs web)
+foreach(_d models configs web proto)
   if(NOT EXISTS ${PROJECT_BINARY_DIR}/share/vrl/${_d})
     file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${_d} ${PROJECT_BINARY_DIR}/share/vrl/${_d} SYMBOLIC)
   endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""A vrl tracker node in Python, written from docs/protocol.md alone: it plays the motion tracker
-(the measurement computer) of the real stage. A lab replaces `Tracker.capture` by the frames of
+"""A vrl tracker node in Python on vrl_bridge (python/vrl_bridge.py: the session, sequence
+numbers, versions and clock): it plays the motion tracker (the measurement computer) of the real
+stage. A lab replaces `Tracker.capture` by the frames of
 its own tracker, mapped to the robot's frame in metres.
 
     python3 examples/tracker_bridge.py --port 0         # prints "vrl-node: ready tracker ENDPOINT"
@@ -15,34 +16,22 @@ import argparse
 import math
 import os
 import random
-import subprocess
 import sys
-import tempfile
 import time
-import tomllib
 
 try:
-    import zmq
+    import zmq  # noqa: F401
     import google.protobuf  # noqa: F401  (the generated module imports it)
 except ImportError as e:
     sys.exit(f"tracker_bridge.py: {e.name} is not installed for {sys.executable}: use Debian's "
              "/usr/bin/python3 or pip install -r examples/requirements.txt")
+try:
+    import vrl_bridge
+except ImportError:  # run from vrl's source tree
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+    import vrl_bridge
 
-PROTOCOL = 2  # the tracker's messages are new in version 2
-
-
-def load_messages():
-    """Generates the Python message module from proto/vrl_net.proto with protoc."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    proto_dir = os.path.join(os.path.dirname(here), "proto")
-    out = tempfile.mkdtemp(prefix="vrl-proto-")
-    subprocess.check_call(["protoc", f"--python_out={out}", "-I", proto_dir, "vrl_net.proto"])
-    sys.path.insert(0, out)
-    import vrl_net_pb2  # noqa: E402
-    return vrl_net_pb2
-
-
-pb = load_messages()
+pb = vrl_bridge.pb
 
 
 class Tracker:
@@ -86,93 +75,29 @@ class Tracker:
         return out
 
 
+class TrackerBridge(vrl_bridge.Handler):
+    """What vrl_bridge asks of a tracker beyond a session's and a trial's start: each TrackerInput."""
+
+    def request(self, body, d, rep):
+        if body != "tracker_input":
+            return False
+        for i, t in enumerate(d.truth_t_s):
+            self.piece.capture(t, d.truth_hand_m[3 * i:3 * i + 3], d.truth_tip_m[3 * i:3 * i + 3])
+        out = rep.tracker_frames
+        out.period, out.t_s = d.period, d.t_s
+        for t, seq, hand, tip in self.piece.delivered(d.t_s):
+            out.frames.add(t_capture_s=t, frame_seq=seq, hand=hand, tip=tip)
+        out.source_stamp_s = time.monotonic()  # the bridge's own clock, as its Welcome's
+        return True
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--host", default="127.0.0.1")
     ap.add_argument("--port", type=int, default=47813)
     args = ap.parse_args()
-
-    ctx = zmq.Context()
-    sock = ctx.socket(zmq.REP)  # a REP socket answers the learner's DEALER (empty delimiter + envelope)
-    sock.setsockopt(zmq.MAXMSGSIZE, 1 << 20)
-    sock.setsockopt(zmq.LINGER, 0)
-    if args.port == 0:
-        port = sock.bind_to_random_port(f"tcp://{args.host}")
-    else:
-        port = args.port
-        sock.bind(f"tcp://{args.host}:{port}")
-    print(f"vrl-node: ready tracker tcp://{args.host}:{port}", flush=True)
-
-    session, last_seq, my_seq, tracker, stopped = 0, 0, 0, None, False
-    while True:
-        frame = sock.recv()
-        req = pb.Envelope()
-        rep = pb.Envelope(protocol=PROTOCOL, session=session)
-        try:
-            req.ParseFromString(frame)
-            body = req.WhichOneof("body")
-            # a Hello is read whatever its version, so that the refusal can name the ranges
-            ok = body is not None and (body == "hello" or req.protocol == PROTOCOL)
-        except Exception:  # a malformed frame is answered, never trusted
-            ok = False
-        if not ok:
-            rep.refused.reason = "rejected: malformed message"
-        else:
-            rep.reply_to = req.seq
-            if body == "hello":
-                h = req.hello
-                if not (h.protocol_min <= PROTOCOL <= h.protocol_max):
-                    rep.refused.reason = (f"protocol version mismatch: the peer speaks versions "
-                                          f"{h.protocol_min}..{h.protocol_max}, this node speaks {PROTOCOL}..{PROTOCOL}")
-                elif h.expect not in (pb.ROLE_UNSPECIFIED, pb.TRACKER):
-                    rep.refused.reason = f"this node is the tracker, not the {pb.Role.Name(h.expect).lower()}"
-                else:
-                    cfg = tomllib.loads(h.config_toml) if h.config_toml else {}
-                    tracker = Tracker(cfg, h.run_seed)
-                    session, last_seq, stopped = int(time.monotonic() * 1e3) << 16, req.seq, False
-                    rep.session = session
-                    rep.welcome.protocol = PROTOCOL
-                    rep.welcome.role = pb.TRACKER
-                    rep.welcome.name = "python tracker bridge"
-                    rep.welcome.session = session
-                    rep.welcome.server_time_s = time.monotonic()
-                    print("vrl-node: state tracker ready", flush=True)
-            elif body == "stop":
-                stopped = True
-                rep.ack.state = "stopped"
-                print(f"vrl-node: state tracker stopped ({req.stop.reason})", flush=True)
-            elif body == "heartbeat":
-                rep.ack.state = "stopped" if stopped else "active"
-            elif req.session != session or session == 0:
-                rep.refused.reason = "no open session: send Hello first"
-            elif req.seq <= last_seq:
-                rep.refused.reason = f"duplicated or out-of-order message seq {req.seq} rejected"
-            elif stopped:
-                rep.refused.reason = "tracker: stopped by request; open a new session"
-            elif body == "trial_start":
-                last_seq = req.seq
-                tracker.restart()
-                rep.ack.state = "active"
-            elif body == "tracker_input":
-                last_seq = req.seq
-                d = req.tracker_input
-                for i, t in enumerate(d.truth_t_s):
-                    tracker.capture(t, d.truth_hand_m[3 * i:3 * i + 3], d.truth_tip_m[3 * i:3 * i + 3])
-                out = rep.tracker_frames
-                out.period, out.t_s = d.period, d.t_s
-                for t, seq, hand, tip in tracker.delivered(d.t_s):
-                    out.frames.add(t_capture_s=t, frame_seq=seq, hand=hand, tip=tip)
-                out.source_stamp_s = time.monotonic()
-            else:
-                rep.refused.reason = f"tracker: does not handle {body}"
-        my_seq += 1
-        rep.seq = my_seq
-        rep.stamp_s = time.monotonic()
-        sock.send(rep.SerializeToString())
+    vrl_bridge.Bridge("tracker", "python tracker bridge", TrackerBridge(Tracker), args.host, args.port).serve()
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except KeyboardInterrupt:
-        pass
+    main()

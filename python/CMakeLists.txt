@@ -1,7 +1,7 @@
 # The Python package vrl: the binding (_core) and the pure-Python parts, assembled in
 # build/python/vrl, so that PYTHONPATH=build/python imports it (README.md, "Python").
 set(VRL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
-set(VRL_PYTHON_SOURCES __init__.py _env.py _runs.py)
+set(VRL_PYTHON_SOURCES __init__.py _env.py _runs.py bridge.py)
 
 # NO_EXTRAS: no LTO or stripping, which a one-file module gains nothing from
 pybind11_add_module(vrl_python MODULE NO_EXTRAS src/module.cpp)
@@ -11,6 +11,9 @@ set_target_properties(vrl_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIR
 foreach(f ${VRL_PYTHON_SOURCES})
   configure_file(vrl/${f} ${VRL_PYTHON_DIR}/vrl/${f} COPYONLY)
 endforeach()
+
+# the bridge library, importable without the C++ core (python/vrl_bridge.py)
+configure_file(vrl_bridge.py ${VRL_PYTHON_DIR}/vrl_bridge.py COPYONLY)
 
 # installed beside Debian's own packages: /usr/lib/python3/dist-packages under /usr,
 # PREFIX/lib/python3.X/dist-packages elsewhere (on Debian's sys.path for /usr/local)
@@ -23,13 +26,14 @@ set(VRL_PYTHON_INSTALL_DIR ${_site} CACHE PATH "where `cmake --install` puts the
 install(TARGETS vrl_python LIBRARY DESTINATION ${VRL_PYTHON_INSTALL_DIR}/vrl)
 list(TRANSFORM VRL_PYTHON_SOURCES PREPEND vrl/)
 install(FILES ${VRL_PYTHON_SOURCES} DESTINATION ${VRL_PYTHON_INSTALL_DIR}/vrl)
+install(FILES vrl_bridge.py DESTINATION ${VRL_PYTHON_INSTALL_DIR})
 
 if(VRL_BUILD_TESTS)
   # the C++ learner's V(s) and u(s), for the bit-for-bit test of Model.value and Model.action
   add_executable(vrl_model_probe test/model_probe.cpp)
   target_link_libraries(vrl_model_probe PRIVATE vrl::experiment)
   # one ctest entry per test file, run by Debian's pytest on the built package
-  foreach(_case env learn model runs errors gymnasium)
+  foreach(_case env learn model runs errors bridge gymnasium)
     add_test(NAME python.${_case}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/test/test_${_case}.py)

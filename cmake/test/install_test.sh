@@ -23,7 +23,7 @@ cmake --install "$build" --prefix "$prefix" > "$tmp/install.log" || fail "cmake 
 for f in bin/vrl include/vrl/experiment/learn.h include/vrl/plugin/hardware_plugin.h lib/libvrl_core.a \
          lib/cmake/vrl/vrlConfig.cmake lib/cmake/vrl/vrlConfigVersion.cmake lib/cmake/vrl/vrlTargets.cmake \
          lib/pkgconfig/vrl.pc share/vrl/models/arm.xml share/vrl/models/arm_pole.xml \
-         share/vrl/web/public/index.html share/vrl/configs/paper.toml; do
+         share/vrl/web/public/index.html share/vrl/configs/paper.toml share/vrl/proto/vrl_net.proto; do
   [ -e "$prefix/$f" ] || fail "the install has no $f"
 done
 site=$(cd "$prefix" && ls -d lib/python3*/dist-packages 2>/dev/null | head -1)
@@ -87,12 +87,14 @@ VRL_DATA_DIR=\$(pkg-config --variable=datadir vrl) ./pc_program runs/pc > pc.out
 grep -q "2 trials, data in $prefix/lib/pkgconfig/../../share/vrl" pc.out || fail "the pkg-config program: \$(cat pc.out)"
 # the Python module
 PYTHONPATH="$prefix/$site" /usr/bin/python3 - <<'PY' || fail "the Python module"
-import os, vrl
+import os, vrl, vrl.bridge
 env = vrl.make("sim")
 obs, info = env.reset(seed=1)
 assert obs.shape == (4,), obs
 vrl.learn(env="real", max_trials=2, out="runs/python")
 m = vrl.Model.load("runs/python/model.vrlm")
+import vrl_bridge  # its message module from share/vrl/proto
+assert vrl_bridge.pb.Envelope and vrl.bridge.Bridge is vrl_bridge.Bridge
 print("python: vrl", getattr(vrl, "__file__", "?"))
 PY
 echo "installed vrl ran from $prefix alone"
