@@ -104,37 +104,29 @@ double StudyProgress::since_start_s() const {
 
 void StudyProgress::plan(const std::vector<experiment::Chain>& chains, int workers) {
   std::lock_guard<std::mutex> lock(mu_);
-  chain_stages_.clear();
+  std::vector<std::vector<experiment::EnvKind>> stages;
   chain_index_.clear();
+  chain_sizes_.clear();
   for (const auto& c : chains) {
-    chain_index_[{c.name, c.seed}] = chain_stages_.size();
-    chain_stages_.push_back(c.stages);
+    chain_index_[{c.name, c.seed}] = stages.size();
+    chain_sizes_.push_back(c.stages.size());
+    stages.push_back(c.stages);
   }
-  chain_ended_.assign(chains.size(), 0);
-  clock_.emplace(chain_stages_, std::max(workers, 1));
+  clock_.emplace(std::move(stages), std::max(workers, 1));
 }
 
 std::size_t StudyProgress::chain_of(const std::string& cond, int seed) const {
   const auto it = chain_index_.find({cond, seed});
-  return it == chain_index_.end() ? chain_stages_.size() : it->second;
-}
-
-// the stage's place in its chain: the first of its kind that has not ended
-static std::size_t stage_index(const std::vector<experiment::EnvKind>& stages, std::size_t ended,
-                               experiment::EnvKind stage) {
-  for (std::size_t i = ended; i < stages.size(); ++i) {
-    if (stages[i] == stage) return i;
-  }
-  return stages.size();
+  return it == chain_index_.end() ? chain_sizes_.size() : it->second;
 }
 
 experiment::RunObserver* StudyProgress::observer_for(const std::string& cond, int seed, experiment::EnvKind stage) {
   std::lock_guard<std::mutex> lock(mu_);
   if (clock_) {
     const std::size_t c = chain_of(cond, seed);
-    if (c < chain_stages_.size()) {
-      const std::size_t i = stage_index(chain_stages_[c], chain_ended_[c], stage);
-      if (i < chain_stages_[c].size()) clock_->started(c, i, since_start_s());
+    if (c < chain_sizes_.size()) {
+      const std::size_t i = clock_->stage_of(c, stage);
+      if (i < chain_sizes_[c]) clock_->started(c, i, since_start_s());
     }
   }
   observers_.emplace_back(this, fmt::format("{}/s{}/{}", cond, seed, experiment::to_string(stage)));
@@ -148,12 +140,9 @@ void StudyProgress::stage_end(const experiment::StageResult& r) {
   running_.erase(key);
   if (clock_) {
     const std::size_t c = chain_of(r.condition, r.seed);
-    if (c < chain_stages_.size()) {
-      const std::size_t i = stage_index(chain_stages_[c], chain_ended_[c], r.stage);
-      if (i < chain_stages_[c].size()) {
-        clock_->finished(c, i, r.summary.wall_s, r.resumed);
-        chain_ended_[c] = i + 1;
-      }
+    if (c < chain_sizes_.size()) {
+      const std::size_t i = clock_->stage_of(c, r.stage);
+      if (i < chain_sizes_[c]) clock_->finished(c, i, r.summary.wall_s, r.resumed);
     }
   }
   if (r.resumed) {

@@ -75,12 +75,11 @@ class StudyProgress {
   void stop_pending(const std::string& key, double wall_s_left);
   void draw(bool force);  // with mu_ held
 
-  // the chain of (condition, seed), and the stages of each that have ended
+  // the chain of (condition, seed), and each chain's number of stages
   std::size_t chain_of(const std::string& cond, int seed) const;
   std::optional<experiment::StudyClock> clock_;
   std::map<std::pair<std::string, int>, std::size_t> chain_index_;
-  std::vector<std::vector<experiment::EnvKind>> chain_stages_;
-  std::vector<std::size_t> chain_ended_;
+  std::vector<std::size_t> chain_sizes_;
   double since_start_s() const;
   int total_;
   bool quiet_;

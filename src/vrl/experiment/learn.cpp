@@ -14,6 +14,7 @@
 #include <fstream>
 #include <iterator>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "vrl/core/check.h"
@@ -416,17 +417,24 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     bool failed = false;
     bool fault = false;
     bool stop_seen = false;
+    // a void trial says why as it happens
+    const auto warn_void = [&](std::string_view why) {
+      std::fprintf(stderr, "\nvrl: warning: trial %d is void: %.*s\n", trial, static_cast<int>(why.size()), why.data());
+    };
     // an observation the learner must not see voids the trial (issue 22 items 6, 9)
+    const auto refuse = [&](std::string why) {
+      bad_observation = std::move(why);
+      warn_void(bad_observation);
+      fault = true;
+      return true;
+    };
     // (the text is built only on a refusal: this runs every decision)
     const auto refuse_observation = [&](int after_steps) {
       const auto why = implausible(obs, 2 * c.hardware.safety.workspace_x_m);
       if (why.empty()) return false;
       const std::string when =
           after_steps == 0 ? "at the trial's start" : fmt::format("after {} control steps", after_steps);
-      bad_observation = fmt::format("the {} environment gave {} {}", world.name(), why, when);
-      std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
-      fault = true;
-      return true;
+      return refuse(fmt::format("the {} environment gave {} {}", world.name(), why, when));
     };
     // a pole under gravity never holds its angle to the last bit for seconds: a value that does is
     // a frozen sensor or a link that repeats itself (issue 22 item 9)
@@ -440,12 +448,9 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       held_steps += new_steps;
       if (held_steps * dt < kFrozenTheta_s) return false;
-      bad_observation = fmt::format("the {} environment gave theta = {} rad unchanged for {:.2f} s after {} control steps, "
-                                    "which no pole under gravity shows: a frozen sensor or link",
-                                    world.name(), held_theta, held_steps * dt, steps);
-      std::fprintf(stderr, "\nvrl: warning: trial %d is void: %s\n", trial, bad_observation.c_str());
-      fault = true;
-      return true;
+      return refuse(fmt::format("the {} environment gave theta = {} rad unchanged for {:.2f} s after {} control steps, "
+                                "which no pole under gravity shows: a frozen sensor or link",
+                                world.name(), held_theta, held_steps * dt, steps));
     };
     if (env_error.empty()) refuse_observation(0);
     const auto trial_start = std::chrono::steady_clock::now();
@@ -489,10 +494,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
         // a void trial: the data cannot be trusted, so nothing is learned from it
         learner.end_time_limit();
         fault = true;
-        if (const auto why = env.fault(); !why.empty()) {
-          std::fprintf(stderr, "\nvrl: warning: trial %d is void: %.*s\n", trial, static_cast<int>(why.size()),
-                       why.data());
-        }
+        if (const auto why = env.fault(); !why.empty()) warn_void(why);
         break;
       }
       reward = c.reward.alive;

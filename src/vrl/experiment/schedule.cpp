@@ -71,42 +71,52 @@ void StudyClock::started(std::size_t chain, std::size_t stage, double t_s) {
   started_at_[chain] = t_s;
 }
 
-void StudyClock::finished(std::size_t chain, std::size_t stage, double wall_s, bool reused) {
+void StudyClock::finished(std::size_t chain, std::size_t stage, double wall_s, bool /*reused*/) {
   VRL_CHECK(chain < chains_.size() && stage < chains_[chain].size());
   next_[chain] = stage + 1;
   started_at_[chain] = std::numeric_limits<double>::quiet_NaN();
-  if (std::isfinite(wall_s) && wall_s >= 0) done_.push_back({chains_[chain][stage], wall_s, reused});
+  if (!(std::isfinite(wall_s) && wall_s >= 0)) return;
+  const StageKind& kind = chains_[chain][stage];
+  auto it = std::find_if(kinds_.begin(), kinds_.end(), [&](const KindTotal& t) { return t.kind == kind; });
+  if (it == kinds_.end()) it = kinds_.insert(kinds_.end(), KindTotal{kind, 0.0, 0});
+  it->wall_s += wall_s;
+  ++it->stages;
+  // stages under a second say nothing of the machine
+  if (prior(kind).median_s >= 1.0) ratios_.push_back(wall_s / prior(kind).median_s);
+}
+
+std::size_t StudyClock::stage_of(std::size_t chain, EnvKind stage) const {
+  VRL_CHECK(chain < chains_.size());
+  const auto& stages = chains_[chain];
+  for (std::size_t i = next_[chain]; i < stages.size(); ++i) {
+    if (stages[i].stage == stage) return i;
+  }
+  return stages.size();
 }
 
 double StudyClock::scale() const {
   // this machine and this config against the main job's: the median of the finished stages'
-  // times over their kind's median, once there are enough to say (stages under a second say
-  // nothing)
-  std::vector<double> ratios;
-  for (const auto& d : done_) {
-    if (prior(d.kind).median_s >= 1.0) ratios.push_back(d.wall_s / prior(d.kind).median_s);
-  }
-  if (ratios.size() < kStagesToScale) return 1.0;
-  std::sort(ratios.begin(), ratios.end());
-  const std::size_t n = ratios.size();
-  return n % 2 == 1 ? ratios[n / 2] : 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]);
+  // times over their kind's median, once there are enough to say
+  if (ratios_.size() < kStagesToScale) return 1.0;
+  std::vector<double> r = ratios_;
+  std::sort(r.begin(), r.end());
+  const std::size_t n = r.size();
+  return n % 2 == 1 ? r[n / 2] : 0.5 * (r[n / 2 - 1] + r[n / 2]);
 }
 
-double StudyClock::expected_s(const StageKind& kind) const {
-  double same = 0;
-  int n = 0;
-  for (const auto& d : done_) {
-    if (d.kind == kind) {
-      same += d.wall_s;
-      ++n;
-    }
-  }
+double StudyClock::expected_s(const StageKind& kind) const { return expected_s(kind, scale()); }
+
+double StudyClock::expected_s(const StageKind& kind, double scale) const {
+  const auto it = std::find_if(kinds_.begin(), kinds_.end(), [&](const KindTotal& t) { return t.kind == kind; });
+  const double same = it == kinds_.end() ? 0.0 : it->wall_s;
+  const int n = it == kinds_.end() ? 0 : it->stages;
   // the kind's own mean, drawn towards its scaled prior while it rests on few stages
   constexpr double kPriorWeight = 2.0;
-  return (same + kPriorWeight * prior(kind).mean_s * scale()) / (n + kPriorWeight);
+  return (same + kPriorWeight * prior(kind).mean_s * scale) / (n + kPriorWeight);
 }
 
 double StudyClock::eta_s(double now_s) const {
+  const double sc = scale();
   // when each busy worker is free again, from now
   std::vector<double> free_at;
   std::vector<std::size_t> waiting;
@@ -119,7 +129,7 @@ double StudyClock::eta_s(double now_s) const {
     }
     double left = 0;
     for (std::size_t i = next_[c]; i < stages.size(); ++i) {
-      const double e = expected_s(stages[i]);
+      const double e = expected_s(stages[i], sc);
       if (i == next_[c] && std::isfinite(started_at_[c])) {
         // a stage past its expected length is a long one: it is taken to run half as long again
         const double elapsed = now_s - started_at_[c];
@@ -134,7 +144,7 @@ double StudyClock::eta_s(double now_s) const {
   // the chains not started, in the runner's order, each on the first worker free
   for (const std::size_t c : waiting) {
     double total = 0;
-    for (const auto& k : chains_[c]) total += expected_s(k);
+    for (const auto& k : chains_[c]) total += expected_s(k, sc);
     *std::min_element(free_at.begin(), free_at.end()) += total;
   }
   return *std::max_element(free_at.begin(), free_at.end());

@@ -49,6 +49,10 @@ class StudyClock {
   /// earlier run of the study) took `wall_s` in that run and no time here.
   void finished(std::size_t chain, std::size_t stage, double wall_s, bool reused);
 
+  /// The index in chain `chain` of its first stage of environment `stage` that has not ended
+  /// (the chain's length when none is left): where a stage the runner names belongs.
+  std::size_t stage_of(std::size_t chain, EnvKind stage) const;
+
   /// Expected seconds from `now_s` until the last chain ends; 0 when every stage has ended.
   double eta_s(double now_s) const;
   /// The expected length of a stage of `kind`, in s.
@@ -58,16 +62,19 @@ class StudyClock {
   static constexpr std::size_t kStagesToScale = 5;
 
  private:
-  struct Done {
+  double expected_s(const StageKind& kind, double scale) const;
+  // the finished stages of one kind
+  struct KindTotal {
     StageKind kind;
     double wall_s;
-    bool reused;
+    int stages;
   };
   std::vector<std::vector<StageKind>> chains_;
   int workers_;
-  std::vector<std::size_t> next_;        // per chain: the first stage that has not ended
-  std::vector<double> started_at_;       // per chain: when its running stage began, NaN if none runs
-  std::vector<Done> done_;
+  std::vector<std::size_t> next_;   // per chain: the first stage that has not ended
+  std::vector<double> started_at_;  // per chain: when its running stage began, NaN if none runs
+  std::vector<KindTotal> kinds_;    // a handful: one per environment and what it starts from
+  std::vector<double> ratios_;      // finished stages' times over their kind's median
 };
 
 }  // namespace vrl::experiment
