@@ -11,6 +11,9 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <initializer_list>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -20,11 +23,14 @@
 
 #include "vrl/core/build_info.h"
 #include "vrl/core/check.h"
+#include "vrl/core/fnv1a.h"
 #include "vrl/core/rng.h"
 #include "vrl/experiment/config.h"
 #include "vrl/experiment/learn.h"
 #include "vrl/learning/actor_critic.h"
 #include "vrl/learning/model_file.h"
+#include "vrl/viewer/live_view.h"
+#include "vrl/viewer/observers.h"
 
 namespace py = pybind11;
 using namespace vrl;
@@ -88,7 +94,21 @@ class LastSample final : public envs::ControlObserver {
 // envs::Env, as run_learning applies them. The Python class vrl.Env wraps it.
 class EnvCore {
  public:
-  explicit EnvCore(experiment::Config c) : c_(std::move(c)) { build(c_.run.seed); }
+  // human: the live view's page shows the environment, paced to real time
+  EnvCore(experiment::Config c, bool human) : c_(std::move(c)) {
+    if (human) {
+      viewer::ViewOptions o;
+      o.title = fmt::format("vrl.make(\"{}\")", experiment::to_string(c_.run.env));
+      o.scene = viewer::scene_of(c_);
+      view_ = std::make_unique<viewer::LiveView>(std::move(o));
+      const std::string panel(experiment::to_string(c_.run.env));
+      view_trials_ = &view_->observer_for(panel);
+      pacer_ = std::make_unique<viewer::Pacer>(1.0, c_.timing.control_dt_s);
+      fanout_ = std::make_unique<viewer::ControlFanout>(
+          std::initializer_list<envs::ControlObserver*>{&last_, &view_->control_observer_for(panel), pacer_.get()});
+    }
+    build(c_.run.seed);
+  }
 
   py::tuple reset(std::optional<std::int64_t> seed) {
     need_open();
@@ -102,10 +122,8 @@ class EnvCore {
       // the world runs without the GIL: other Python threads (another environment) go on
       const Busy busy(*this);
       py::gil_scoped_release release;
-      obs_ = env_->reset(env_rng_);
+      do_reset();
     }
-    steps_ = 0;
-    running_ = true;
     py::dict info;
     info["x_command_m"] = 0.0;
     info["x_measured_m"] = obs_.x_m;
@@ -122,15 +140,12 @@ class EnvCore {
     {
       const Busy busy(*this);
       py::gil_scoped_release release;
-      r = env_->step(u, env_rng_);
+      r = do_step(u);
     }
-    obs_ = r.obs;
-    steps_ += r.control_steps;
     const bool terminated = r.status == envs::StepStatus::kFailed;
     const bool fault = r.status == envs::StepStatus::kFault;
-    // as in run_learning: a success once the time limit of run.success_steps is held
-    const bool truncated = !terminated && (fault || steps_ >= c_.run.success_steps);
-    running_ = !terminated && !truncated;
+    const bool truncated = !running_ && !terminated;
+    if (!running_ && view_trials_ != nullptr) show_trial_end(r.status);
     py::dict info;
     info["x_command_m"] = last_.last.x_command_m;
     info["x_measured_m"] = last_.last.x_measured_m;
@@ -141,7 +156,98 @@ class EnvCore {
     return py::make_tuple(to_array(obs_), reward, terminated, truncated, info);
   }
 
-  void close() { env_.reset(); }
+  // Where the environment is, as the calls since its last seeded reset: the seed and every
+  // reset and action. Restoring replays them, which gives the same bits because every
+  // environment is a function of its seed and its inputs.
+  py::bytes get_state() {
+    need_open();
+    const Busy busy(*this);
+    std::string out = fmt::format("{}\nconfig {:016x}\n{}\n{}\n", kStateMagic, config_hash(), seed_, log_.size());
+    const auto* p = reinterpret_cast<const char*>(log_.data());
+    out.append(p, p + log_.size() * sizeof(double));
+    return py::bytes(out);
+  }
+
+  void set_state(const py::bytes& state) {
+    need_open();
+    const auto text = static_cast<std::string>(state);
+    std::size_t at = 0;
+    const auto line = [&]() -> std::string_view {
+      const auto end = text.find('\n', at);
+      if (end == std::string::npos) raise_value("state: not a state from Env.get_state() (truncated header)");
+      const std::string_view l(text.data() + at, end - at);
+      at = end + 1;
+      return l;
+    };
+    if (line() != kStateMagic)
+      raise_value(fmt::format("state: not a state from Env.get_state() (no '{}' header)", kStateMagic));
+    const auto hash = fmt::format("config {:016x}", config_hash());
+    if (const auto h = line(); h != hash) {
+      raise_value(fmt::format("state: from an environment of another config ('{}', this one's is '{}')",
+                              h.substr(0, 40), hash));
+    }
+    std::int64_t seed = 0;
+    std::size_t n = 0;
+    try {
+      seed = std::stoll(std::string(line()));
+      n = std::stoull(std::string(line()));
+    } catch (const std::logic_error&) {
+      raise_value("state: not a state from Env.get_state() (a malformed seed or length)");
+    }
+    if (seed < 0 || n > text.size() || text.size() - at != n * sizeof(double)) {
+      raise_value(fmt::format("state: truncated or corrupt ({} bytes of calls for {} calls)", text.size() - at, n));
+    }
+    std::vector<double> calls(n);
+    if (n > 0) std::memcpy(calls.data(), text.data() + at, n * sizeof(double));
+    if (n > 0 && !std::isnan(calls[0])) raise_value("state: its first call is an action before any reset");
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = calls[i];
+      if (!std::isnan(u) && (!std::isfinite(u) || u < u_low() || u > u_high())) {
+        raise_value(fmt::format("state: call {} is the action {}, outside the action space [{}, {}]", i, u,
+                                u_low(), u_high()));
+      }
+    }
+    const Busy busy(*this);
+    py::gil_scoped_release release;
+    // replayed without the live view, which shows what happens from here on
+    view_paused_ = true;
+    build(seed);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (std::isnan(calls[i])) {
+        do_reset();
+      } else if (!running_) {
+        view_paused_ = false;
+        throw core::InputError(fmt::format(
+            "state: call {} is an action after its trial ended (not a state from Env.get_state()); "
+            "call reset() before the next step",
+            i));
+      } else {
+        do_step(calls[i]);
+      }
+    }
+    view_paused_ = false;
+    env_->set_observer(fanout_ ? static_cast<envs::ControlObserver*>(fanout_.get()) : &last_);
+  }
+
+  // the last observation, the hand's commanded position and whether a trial runs, for render()
+  py::tuple frame() const {
+    need_open();
+    return py::make_tuple(to_array(obs_), last_.last.x_command_m, running_);
+  }
+  std::string url() const { return view_ ? view_->url() : std::string(); }
+  py::dict scene() const {
+    const auto sc = viewer::scene_of(c_);
+    py::dict d;
+    d["x_max_m"] = sc.x_max_m;
+    d["theta_max_deg"] = sc.theta_max_deg;
+    d["pole_length_m"] = sc.pole_length_m;
+    return d;
+  }
+
+  void close() {
+    env_.reset();
+    view_.reset();
+  }
   double u_low() const { return c_.learner.u_bias_m - c_.learner.u_max_m; }
   double u_high() const { return c_.learner.u_bias_m + c_.learner.u_max_m; }
   const experiment::Config& config() const { return c_; }
@@ -157,14 +263,62 @@ class EnvCore {
     Busy& operator=(const Busy&) = delete;
     EnvCore& env;
   };
+  static constexpr std::string_view kStateMagic = "vrl-env-state 1";
+  // a reset in the log of calls: every logged action is finite
+  static constexpr double kResetCall = std::numeric_limits<double>::quiet_NaN();
+
+  // the config's hash but its seed, which a seeded reset changes
+  std::uint64_t config_hash() const {
+    auto c = c_;
+    c.run.seed = 0;
+    const auto t = experiment::to_toml(c);
+    return core::fnv1a(t.data(), t.size());
+  }
   void build(std::int64_t seed) {
     c_.run.seed = seed;
     env_ = experiment::make_env(c_);
-    env_->set_observer(&last_);
+    env_->set_observer(fanout_ && !view_paused_ ? static_cast<envs::ControlObserver*>(fanout_.get()) : &last_);
     // the streams run_learning draws: the environment's is the master's first split
     core::Rng master(static_cast<std::uint64_t>(seed));
     env_rng_ = master.split();
     running_ = false;
+    trial_ = 0;
+    seed_ = seed;
+    log_.clear();
+  }
+  void do_reset() {
+    last_.last = envs::ControlSample{};
+    obs_ = env_->reset(env_rng_);
+    steps_ = 0;
+    running_ = true;
+    ++trial_;
+    log_.push_back(kResetCall);
+  }
+  envs::StepResult do_step(double u) {
+    if (view_trials_ != nullptr && !view_paused_) view_trials_->on_decision(trial_, obs_, learning::Decision{.u_m = u});
+    const auto r = env_->step(u, env_rng_);
+    log_.push_back(u);
+    obs_ = r.obs;
+    steps_ += r.control_steps;
+    // as in run_learning: a success once the time limit of run.success_steps is held
+    const bool terminated = r.status == envs::StepStatus::kFailed;
+    const bool fault = r.status == envs::StepStatus::kFault;
+    running_ = !terminated && !fault && steps_ < c_.run.success_steps;
+    return r;
+  }
+  // the trial's row in the live view's table and curves
+  void show_trial_end(envs::StepStatus status) {
+    experiment::TrialRecord rec;
+    rec.trial = trial_;
+    rec.steps = steps_;
+    rec.hold_s = steps_ * c_.timing.control_dt_s;
+    rec.success = status == envs::StepStatus::kRunning;
+    rec.fault = status == envs::StepStatus::kFault;
+    summary_.trials = trial_;
+    summary_.steps += steps_;
+    summary_.best_hold_s = std::max(summary_.best_hold_s, rec.hold_s);
+    if (rec.success && summary_.first_success == 0) summary_.first_success = trial_;
+    view_trials_->on_trial(rec, summary_);
   }
   void need_open() const {
     if (!env_) throw std::runtime_error("the environment is closed");
@@ -203,12 +357,22 @@ class EnvCore {
   }
 
   experiment::Config c_;
+  // the live view (render_mode "human") outlives the environment that feeds it
+  std::unique_ptr<viewer::LiveView> view_;
+  experiment::RunObserver* view_trials_ = nullptr;
+  std::unique_ptr<viewer::Pacer> pacer_;
+  std::unique_ptr<viewer::ControlFanout> fanout_;
+  experiment::RunSummary summary_;
   std::unique_ptr<envs::Env> env_;
   core::Rng env_rng_;
   LastSample last_;
   envs::Observation obs_;
   int steps_ = 0;
+  int trial_ = 0;
   bool running_ = false;
+  bool view_paused_ = false;
+  std::int64_t seed_ = 0;
+  std::vector<double> log_;
   std::atomic<bool> busy_{false};
 };
 
@@ -404,12 +568,19 @@ PYBIND11_MODULE(_core, m) {
                              [](const experiment::Config& c) { return c.run.success_steps; })
       .def("toml", [](const experiment::Config& c) { return experiment::to_toml(c); });
   m.def("load_config", &load_config, py::arg("path"), py::arg("overrides"));
+  m.def("config_from_text", [](const std::string& text) { return experiment::config_from_text(text, "the pickled environment's config"); },
+        py::arg("text"));
 
   py::class_<EnvCore>(m, "EnvCore")
-      .def(py::init<experiment::Config>())
+      .def(py::init<experiment::Config, bool>(), py::arg("config"), py::arg("human") = false)
       .def("reset", &EnvCore::reset, py::arg("seed") = py::none())
       .def("step", &EnvCore::step, py::arg("action"))
       .def("close", &EnvCore::close)
+      .def("get_state", &EnvCore::get_state)
+      .def("set_state", &EnvCore::set_state, py::arg("state"))
+      .def("frame", &EnvCore::frame)
+      .def_property_readonly("url", &EnvCore::url)
+      .def_property_readonly("scene", &EnvCore::scene)
       .def_property_readonly("u_low", &EnvCore::u_low)
       .def_property_readonly("u_high", &EnvCore::u_high)
       .def_property_readonly("config", &EnvCore::config);

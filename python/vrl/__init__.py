@@ -19,13 +19,16 @@ import numpy as _np
 import warnings as _warnings
 
 from . import _core
-from ._env import Box, Env, make, overrides as _overrides
+from ._env import GYMNASIUM_IDS, Box, Env, make, overrides as _overrides, register_gymnasium
 
 #: vrl's version, as `vrl --version` gives it (the release and the commit it was built from)
 __version__ = _core.__version__
 from ._runs import Run, Study, load_run, load_study
 
-__all__ = ["__version__", "Box", "Env", "Model", "Run", "Study", "learn", "load_run", "load_study", "make"]
+__all__ = ["__version__", "GYMNASIUM_IDS", "Box", "Env", "Model", "Run", "Study", "learn", "load_run", "load_study",
+           "make", "register_gymnasium"]
+
+register_gymnasium()
 
 
 def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None, out=None,
