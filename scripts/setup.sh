@@ -5,7 +5,7 @@ pkgs=(build-essential cmake ninja-build pkg-config ccache
   libeigen3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libmujoco-dev libsleef-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   cppzmq-dev libzmq3-dev protobuf-compiler libprotobuf-dev libcpp-httplib-dev
-  python3 python3-zmq python3-protobuf chromium
+  python3 python3-venv python3-zmq python3-protobuf python3-mypy chromium
   python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib
   clang libclang-rt-14-dev
   slurm-wlm munge)
@@ -26,3 +26,20 @@ if [ ! -d "$web/node_modules/uplot" ] || [ ! -d "$web/node_modules/playwright-co
    [ "$web/package-lock.json" -nt "$web/node_modules" ]; then
   (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
 fi
+# Python: a virtual environment over Debian's python3, numpy and pandas (--system-site-packages)
+# with the exact versions of python/requirements*.txt from the Python registry. Their wheels are
+# kept in .venv/wheels, so that the tests install offline (python/test/pip_test.sh).
+root="$(cd "$(dirname "$0")/.." && pwd)"
+venv="${VRL_VENV:-$root/.venv}"
+[ -x "$venv/bin/python" ] || /usr/bin/python3 -m venv --system-site-packages "$venv"
+stamp="$venv/wheels/.downloaded"
+if [ ! -f "$stamp" ] || [ "$root/python/requirements.txt" -nt "$stamp" ] ||
+   [ "$root/python/requirements-newest.txt" -nt "$stamp" ]; then
+  for req in requirements.txt requirements-newest.txt; do
+    "$venv/bin/pip" download -q --disable-pip-version-check --only-binary=:all: --no-deps -d "$venv/wheels" \
+      -r "$root/python/$req"
+  done
+  touch "$stamp"
+fi
+"$venv/bin/pip" install -q --disable-pip-version-check --no-index --find-links "$venv/wheels" \
+  -r "$root/python/requirements.txt"
