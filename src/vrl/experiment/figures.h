@@ -39,7 +39,7 @@ struct FigureRender {
 
 /// Renders every figures/NAME.gp with gnuplot, its messages in figures/NAME.log. Each figure
 /// file is written whole or not at all: gnuplot writes NAME.EXT.tmp (figure_output), which is
-/// renamed to NAME.EXT only when it is a whole PNG (its IEND chunk last) or SVG (</svg> last);
+/// renamed to NAME.EXT only when it is a whole PNG (its IEND chunk last) or SVG (`</svg>` last);
 /// a torn one is removed and named in `problems`, and an older figure is left as it was.
 FigureRender render_figures(const std::filesystem::path& root, const std::vector<std::string>& names);
 

@@ -105,7 +105,7 @@ std::string count_text(const nlohmann::json& value);
 std::string stage_dir(const std::string& root, const std::string& chain, int seed, EnvKind stage);
 
 /// Whether `rel` (under a study or sweep root) is a file or folder the runner writes for chains
-/// named one of `names`: runs/NAME/seedN/STAGE/<run files> and slurm/<submission>/...
+/// named one of `names`: `runs/NAME/seedN/STAGE/<run files>` and `slurm/<submission>/...`
 bool is_runner_file(const std::filesystem::path& rel, bool is_folder,
                     const std::vector<std::string>& names);
 
