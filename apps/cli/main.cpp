@@ -19,7 +19,7 @@ std::string g_command_line;
 }  // namespace vrl::cli
 
 namespace {
-// the parsed command, its errors reported with the README's exit codes
+// the parsed command, its errors reported with the exit codes of docs/exit-codes.md
 int run_command(const std::vector<vrl::cli::Command>& commands) {
   try {
     for (const auto& c : commands) {
@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
   vrl::cli::add_replay_command(app, commands);
   vrl::cli::add_fit_servo_command(app, commands);
 
-  // exit codes are documented in README.md, "Exit codes"
+  // exit codes are documented in docs/exit-codes.md
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
