@@ -8,7 +8,7 @@ pkgs=(build-essential cmake ninja-build pkg-config ccache
   python3 python3-zmq python3-protobuf chromium
   python3-dev pybind11-dev python3-numpy python3-pandas python3-pytest python3-matplotlib
   clang libclang-rt-14-dev
-  slurm-wlm munge)
+  slurm-wlm munge mkdocs doxygen)
 # node for the view's page and browser tests: Debian's, unless a node is already there
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs npm)
 missing=()
