@@ -29,9 +29,13 @@ PYTHONPATH="$build/python${PYTHONPATH:+:$PYTHONPATH}" /usr/bin/python3 "$src/cma
 
 # strict: a link to a missing page or a nav entry without its file is an error; a page left out
 # of the nav is only mkdocs' INFO, so that is caught here
-mkdocs build --strict --config-file "$out/mkdocs.yml" > "$out/mkdocs.log" 2>&1 || fail "mkdocs: $(cat "$out/mkdocs.log")"
+# (its log without the terminal colours it writes even into a file)
+rc=0
+mkdocs build --strict --config-file "$out/mkdocs.yml" > "$out/mkdocs.raw" 2>&1 || rc=$?
+sed 's/\x1b\[[0-9;]*m//g' "$out/mkdocs.raw" > "$out/mkdocs.log"
+[ $rc -eq 0 ] || fail "mkdocs: $(cat "$out/mkdocs.log")"
 if grep -q 'not included in the "nav"' "$out/mkdocs.log"; then
-  fail "pages missing from mkdocs.yml's nav: $(sed -n '/not included in the "nav"/,/^INFO\|^WARNING/p' "$out/mkdocs.log")"
+  fail "pages missing from mkdocs.yml's nav: $(grep -A20 'not included in the "nav"' "$out/mkdocs.log" | grep '^ *- ')"
 fi
 [ -s "$out/site/index.html" ] && [ -s "$out/site/api/cpp/index.html" ] && [ -s "$out/site/api/python.html" ] ||
   fail "the site lacks its index, the C++ or the Python API"
