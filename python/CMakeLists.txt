@@ -1,5 +1,5 @@
 # The Python package vrl: the binding (_core) and the pure-Python parts, assembled in
-# build/python/vrl, so that PYTHONPATH=build/python imports it (README.md, "Python").
+# build/python/vrl, so that PYTHONPATH=build/python imports it (docs/python.md).
 set(VRL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
 set(VRL_PYTHON_SOURCES __init__.py _env.py _runs.py bridge.py py.typed __init__.pyi _core.pyi _env.pyi _runs.pyi)
 

@@ -24,8 +24,11 @@ pip=("$venv/bin/pip" --disable-pip-version-check --no-input)
 "${pip[@]}" install -q --no-index --find-links "$wheels" -r "$src/python/requirements-newest.txt" > "$tmp/req.log" 2>&1 \
   || fail "installing python/requirements-newest.txt: $(tail -5 "$tmp/req.log")"
 # pyproject.toml's backend in an isolated build environment, as pip does by default; the build
-# folder is kept between runs, and ccache used where there is one
+# folder is kept between runs, and with the build's own compiler and ccache the objects the build
+# compiled are reused
 settings=(--config-settings="build-dir=$build/pip-build")
+cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build/CMakeCache.txt")
+[ -n "$cxx" ] && settings+=(--config-settings="cmake.define.CMAKE_CXX_COMPILER=$cxx")
 command -v ccache > /dev/null && settings+=(--config-settings=cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache)
 "${pip[@]}" install --no-index --find-links "$wheels" "${settings[@]}" "$src" > "$tmp/pip.log" 2>&1 \
   || fail "pip install .: $(tail -30 "$tmp/pip.log")"

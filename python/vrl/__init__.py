@@ -19,10 +19,13 @@ import numpy as _np
 import warnings as _warnings
 
 from . import _core
-from ._env import GYMNASIUM_IDS, Box, Env, make, overrides as _overrides, register_gymnasium
+from . import _env
+from ._env import Box, Env, make, overrides as _overrides, register_gymnasium
 
 #: vrl's version, as `vrl --version` gives it (the release and the commit it was built from)
 __version__ = _core.__version__
+#: Gymnasium's ids of vrl's environments, each with the env it makes (registered on import where gymnasium is installed)
+GYMNASIUM_IDS = _env.GYMNASIUM_IDS
 from ._runs import Run, Study, load_run, load_study
 
 __all__ = ["__version__", "GYMNASIUM_IDS", "Box", "Env", "Model", "Run", "Study", "learn", "load_run", "load_study",
