@@ -23,6 +23,7 @@ namespace {
 
 struct LearnArgs {
   std::string env;
+  std::string learner;
   std::int64_t seed = -1;
   std::string config;
   std::vector<std::string> sets;
@@ -40,6 +41,7 @@ int run_learn(const LearnArgs& a) {
   viewer::check_view_flags(a.view);  // before anything is built
   std::vector<std::string> overrides = a.sets;
   if (!a.env.empty()) overrides.push_back("run.env=\"" + a.env + "\"");
+  if (!a.learner.empty()) overrides.push_back("run.learner=\"" + a.learner + "\"");
   // -1 and 0 mean "not given": the options' checks refuse them as values
   if (a.seed >= 0) overrides.push_back("run.seed=" + std::to_string(a.seed));
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
@@ -103,6 +105,17 @@ void add_learn_command(CLI::App& app, std::vector<Command>& out) {
   auto args = std::make_shared<LearnArgs>();
   auto* cmd = app.add_subcommand("learn", "learn on one environment until the stop rule or the trial cap");
   cmd->add_option("--env", args->env, "sim | virtual | real (default: the config's run.env)");
+  cmd->add_option("--learner", args->learner, "which learner learns (default: the config's run.learner; --list-learners)");
+  // before --out is checked: a listing needs no run
+  cmd->add_flag_callback(
+         "--list-learners",
+         [] {
+           for (const auto& l : learning::learners()) std::printf("%s\n", std::string(l.name).c_str());
+           std::fflush(stdout);
+           throw CLI::Success();
+         },
+         "print the learners' names, one a line, and exit")
+      ->trigger_on_parse();
   add_seed_option(cmd, args->seed, "random seed (default: the config's run.seed)");
   cmd->add_option("--config", args->config, "TOML config file (default: built-in paper settings)")
       ->check(input_file("config file"));

@@ -28,6 +28,7 @@ namespace {
 struct StudyArgs {
   std::string config;
   std::vector<std::string> sets;
+  std::string learner;
   std::string out = "runs/table1";
   int seeds = 5;
   int first_seed = 1;
@@ -47,6 +48,7 @@ struct StudyArgs {
 
 int run_study(const StudyArgs& a) {
   std::vector<std::string> overrides = a.sets;
+  if (!a.learner.empty()) overrides.push_back("run.learner=\"" + a.learner + "\"");
   if (a.max_trials > 0) overrides.push_back("run.max_trials=" + std::to_string(a.max_trials));
   // the lab's library first: it declares the [plugin] settings; it outlives every environment it built
   std::shared_ptr<plugin::HardwarePlugin> hardware;
@@ -131,6 +133,7 @@ void add_study_command(CLI::App& app, std::vector<Command>& out) {
   t1->add_option("--out", a->out, "output folder (default runs/table1)");
   t1->add_option("--config", a->config, "TOML config file")->check(input_file("config file"));
   t1->add_option("--set", a->sets, "override one setting, key=value (repeatable)");
+  t1->add_option("--learner", a->learner, "which learner learns every stage (default: the config's run.learner; vrl learn --list-learners)");
   add_jobs_option(t1, a->jobs);
   add_max_trials_option(t1, a->max_trials, "trial cap per stage");
   t1->add_flag("--quiet", a->quiet, "no progress line");

@@ -470,11 +470,20 @@ void learn(const std::string& config_path, const std::vector<std::string>& overr
 // A loaded model file with the learner parameters its action needs (u_max, u_bias, sigmoid).
 class PyModel {
  public:
-  PyModel(const std::string& path, const experiment::Config& c) : params_(c.learner) {
+  PyModel(const std::string& path, const experiment::Config& c) : params_(c.learner), path_(path) {
     auto loaded = learning::load_model(path);
+    kind_ = loaded.kind;
+    linear_ = loaded.linear;
     model_ = std::move(loaded.model);
+    if (kind_ != learning::LearnerKind::kActorCritic) model_.basis = learning::GaussianBasis(params_.mu);
     header_ = loaded.header.dump();
     scratch_.resize(static_cast<std::size_t>(model_.size()));
+  }
+  std::string kind() const { return std::string(learning::to_string(kind_)); }
+  py::array_t<double> gains() const {
+    py::array_t<double> a(learning::kStateDim);
+    for (int j = 0; j < learning::kStateDim; ++j) a.mutable_data()[j] = linear_.gains[j];
+    return a;
   }
 
   py::array_t<double> value(const py::object& states) { return eval(states, false); }
@@ -521,8 +530,21 @@ class PyModel {
         }
       }
     }
+    if (kind_ != learning::LearnerKind::kActorCritic && !act) {
+      raise_value(fmt::format("model file '{}' is a '{}' learner's, which has no critic V(s): value() needs an "
+                              "actor_critic model",
+                              path_, learning::to_string(kind_)));
+    }
     py::array_t<double> out(n);
     auto* o = out.mutable_data();
+    if (kind_ == learning::LearnerKind::kLinear) {
+      // the policy without the search's perturbation, as the linear learner's action
+      for (py::ssize_t i = 0; i < n; ++i) {
+        const learning::State s{in(i, 0), in(i, 1), in(i, 2), in(i, 3)};
+        o[i] = learning::linear_action(linear_, params_.mu, params_.u_max_m, params_.u_bias_m, s);
+      }
+      return out;
+    }
     const auto g = parse_sigmoid();
     for (py::ssize_t i = 0; i < n; ++i) {
       const learning::State s{in(i, 0), in(i, 1), in(i, 2), in(i, 3)};
@@ -539,6 +561,9 @@ class PyModel {
   learning::Sigmoid parse_sigmoid() const { return params_.sigmoid; }
 
   learning::LearnerParams params_;
+  std::string path_;
+  learning::LearnerKind kind_ = learning::LearnerKind::kActorCritic;
+  learning::LinearPolicy linear_;
   learning::Model model_;
   std::string header_;
   learning::AlignedVector scratch_;
@@ -593,6 +618,8 @@ PYBIND11_MODULE(_core, m) {
       .def("value", &PyModel::value)
       .def("action", &PyModel::action)
       .def_property_readonly("units", &PyModel::units)
+      .def_property_readonly("kind", &PyModel::kind)
+      .def_property_readonly("gains", &PyModel::gains)
       .def_property_readonly("header", &PyModel::header)
       .def_property_readonly("centres", &PyModel::centres)
       .def_property_readonly("critic_weights", [](const PyModel& p) { return p.weights(false); })

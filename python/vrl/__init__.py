@@ -35,11 +35,11 @@ register_gymnasium()
 
 
 def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None, out=None,
-          force=False, callback=None):
+          force=False, callback=None, learner=None):
     """Runs `vrl learn` in this process and returns its summary.json as a dict.
 
     The arguments are the command's options (--env, --seed, --config, --set, --max-trials,
-    --init, --out, --force) and the run folder holds the same files, byte for byte but
+    --init, --out, --force, --learner) and the run folder holds the same files, byte for byte but
     summary.json's wall_s. `callback(row)` is called after every trial with that trial's
     trials.csv row as a dict (trial, steps, hold_s, units_critic, units_actor, success, end);
     an exception it raises ends the run after that trial, files complete, and is raised
@@ -51,6 +51,8 @@ def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None
     # in the CLI's order: the --set values, then the options that override them
     if env is not None:
         over.append("run.env=" + _json.dumps(str(env)))
+    if learner is not None:
+        over.append("run.learner=" + _json.dumps(str(learner)))
     if seed is not None:
         over.append("run.seed=" + str(_int_arg("seed", seed, 0)))
     if max_trials is not None:
@@ -64,7 +66,8 @@ def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None
     # summary.json's provenance names the call, as the CLI's names its command line
     call = "vrl.learn(" + ", ".join(f"{k}={v!r}" for k, v in (("env", env), ("seed", seed), ("config", config),
                                                               ("set", set), ("max_trials", max_trials),
-                                                              ("init", init), ("out", out)) if v is not None) + ")"
+                                                              ("init", init), ("out", out), ("learner", learner))
+                                 if v is not None) + ")"
     _core.learn(_path(config), over, out, init, bool(force), callback, "python: " + call)
     with open(_os.path.join(out, "summary.json"), encoding="utf-8") as f:
         return _json.load(f)
@@ -72,6 +75,9 @@ def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None
 
 class Model:
     """A model file (model.vrlm): the critic V(s) and the actor's mean move u(s).
+
+    `kind` names the learner that wrote it ("actor_critic", "linear"); a linear learner's model
+    has its gains (`gains`) and an action, but no critic: value() raises ValueError.
 
     The action needs the learner's learner.u_max_m, learner.u_bias_m and learner.sigmoid,
     which the model file does not hold: pass the run's config (its config.toml) when it
@@ -102,6 +108,15 @@ class Model:
         if a.ndim == 1 and a.shape == (4,):
             return float(f(a.reshape(1, 4))[0])
         return f(states)
+
+    @property
+    def kind(self):
+        return self._core.kind
+
+    @property
+    def gains(self):
+        """The linear learner's gains k of the normalised state (mu * s); zeros for the actor-critic's."""
+        return self._core.gains
 
     @property
     def units(self):

@@ -117,6 +117,9 @@ class Env {
   /// The monitor of its hardware calls, which the watchdog reads to name a hung call (may be
   /// null: the watchdog then times the whole reset or step).
   virtual safety::CallMonitor* call_monitor() { return nullptr; }
+  /// Whether the observation is a model's exact state rather than a measurement: a pole held
+  /// still may then repeat its angle to the last bit, which from a sensor means it froze.
+  virtual bool exact_state() const { return false; }
   /// Whose code runs the hardware, for messages ("hardware plugin 'NAME'"); empty for vrl's own.
   virtual std::string_view origin() const { return {}; }
 

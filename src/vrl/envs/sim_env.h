@@ -47,6 +47,8 @@ class SimEnv final : public Env {
   std::string_view fault() const override { return {}; }
   /// vrl's own code, which does not hang.
   bool needs_watchdog() const override { return false; }
+  /// Its observation is eq. (1)'s exact state: a pole a controller holds still comes to rest.
+  bool exact_state() const override { return true; }
 
  private:
   Observation observe() const;

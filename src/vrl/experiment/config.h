@@ -13,6 +13,7 @@
 #include "vrl/envs/arm_envs.h"
 #include "vrl/envs/env.h"
 #include "vrl/envs/sim_env.h"
+#include "vrl/learning/learner.h"
 #include "vrl/learning/actor_critic.h"
 
 namespace vrl::experiment {
@@ -53,6 +54,7 @@ void from_string(std::string_view text, Clock& out);
 /// The trial loop and its stop rule.
 struct RunParams {
   EnvKind env = EnvKind::kSim;
+  learning::LearnerKind learner = learning::LearnerKind::kActorCritic;  ///< which learner learns
   std::int64_t seed = 1;
   int max_trials = 30000;         ///< stop here if the stop rule was not met
   int success_steps = 30000;      ///< control steps held for a success (10 min at 20 ms)
@@ -101,6 +103,7 @@ struct Config {
   RunParams run;
   RewardParams reward;
   learning::LearnerParams learner;
+  learning::LinearParams linear;  ///< the linear learner's (run.learner = "linear")
   envs::TaskParams task;
   envs::TimingParams timing;
   envs::HardwareParams hardware = calibrated_hardware();
@@ -115,6 +118,7 @@ struct Config {
 template <class V, class C>
 void visit(V& v, C& c) {
   v("run.env", c.run.env, "sim | virtual | real");
+  v("run.learner", c.run.learner, "actor_critic | linear (vrl learn --list-learners)");
   v("run.seed", c.run.seed);
   v("run.max_trials", c.run.max_trials);
   v("run.success_steps", c.run.success_steps, "control steps");
@@ -143,6 +147,12 @@ void visit(V& v, C& c) {
   v("learner.trace_timing", l.trace_timing);
   v("learner.actor_trace", l.actor_trace);
   v("learner.failure_value", l.failure_value);
+  v("linear.sigma0", c.linear.sigma0, "normalised gain units");
+  v("linear.sigma_min", c.linear.sigma_min, "normalised gain units");
+  v("linear.sigma_max", c.linear.sigma_max, "normalised gain units");
+  v("linear.grow", c.linear.grow);
+  v("linear.shrink", c.linear.shrink);
+  v("linear.forget", c.linear.forget, "best hold's factor per trial that misses it");
   auto& t = c.task;
   v("pendulum.alpha1", t.pendulum.alpha1);
   v("pendulum.dt_s", t.pendulum.dt_s, "s");

@@ -275,7 +275,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   prepare_out_dir(dir);
 
   // the initial model and where it came from
-  learning::Model initial;
+  std::optional<learning::LearnedModel> initial;
   nlohmann::json init_record = nullptr;
   std::string init_bytes;  // the file whole, for a record
   if (options.initial != nullptr) {
@@ -283,10 +283,11 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     init_record = options.initial->record;
   } else if (!options.init_model.empty()) {
     auto loaded = learning::load_model(options.init_model);
-    initial = std::move(loaded.model);
+    initial = loaded.learned();
     init_record = {{"path", options.init_model},
-                   {"units", initial.size()},
+                   {"units", initial->units()},
                    {"provenance", loaded.header.value("provenance", nlohmann::json::object())}};
+    if (initial->kind != learning::LearnerKind::kActorCritic) init_record["learner"] = to_string(initial->kind);
     if (options.record_io) {
       std::ifstream f(options.init_model, std::ios::binary);
       init_bytes.assign(std::istreambuf_iterator<char>(f), {});
@@ -294,7 +295,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       learning::parse_model(init_bytes, options.init_model);
     }
   }
-  learning::ActorCritic learner(c.learner, std::move(initial));
+  auto learner_ptr = learning::make_learner({c.run.learner, c.learner, c.linear}, std::move(initial));
+  learning::Learner& learner = *learner_ptr;
 
   // an earlier run's summary goes first: from here on the folder's files are this run's, and
   // until this run's summary is written last, nothing claims they are finished
@@ -379,7 +381,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   };
 
   // the model as the last whole trial left it, for a trial made void (a stop now, a fault)
-  learning::Model before_trial;
+  learning::LearnedModel before_trial;
   bool voided = false;
   std::string env_error;  // an exception from the environment, which ends the run
   std::string bad_observation;  // why the trial's observation was refused
@@ -396,7 +398,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     }
     const int trial = sum.trials + 1;
     trace.begin_trial();
-    before_trial = learner.model();
+    before_trial = learner.snapshot();
     learner.begin_trial();
     bad_observation.clear();
     // what the environment throws is a fault of the hardware (a lab's driver, a link), not of
@@ -416,6 +418,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
     int steps = 0;
     bool failed = false;
     bool fault = false;
+    bool ended = false;  // the learner was told how the trial ended
     bool stop_seen = false;
     // a void trial says why as it happens
     const auto warn_void = [&](std::string_view why) {
@@ -437,10 +440,13 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       return refuse(fmt::format("the {} environment gave {} {}", world.name(), why, when));
     };
     // a pole under gravity never holds its angle to the last bit for seconds: a value that does is
-    // a frozen sensor or a link that repeats itself (issue 22 item 9)
+    // a frozen sensor or a link that repeats itself (issue 22 item 9); eq. (1)'s exact state
+    // may, once a controller brings it to rest
     double held_theta = obs.theta_rad;
     int held_steps = 0;
+    const bool measured = !world.exact_state();
     const auto frozen = [&](int new_steps) {
+      if (!measured) return false;
       if (obs.theta_rad != held_theta) {
         held_theta = obs.theta_rad;
         held_steps = 0;
@@ -482,7 +488,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       steps += r.control_steps;
       obs = r.obs;
       if (refuse_observation(steps) || frozen(r.control_steps)) {
-        learner.end_time_limit();
+        learner.end_void();
+        ended = true;
         break;
       }
       if (r.status == envs::StepStatus::kFailed) {
@@ -492,7 +499,8 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       }
       if (r.status == envs::StepStatus::kFault) {
         // a void trial: the data cannot be trusted, so nothing is learned from it
-        learner.end_time_limit();
+        learner.end_void();
+        ended = true;
         fault = true;
         if (const auto why = env.fault(); !why.empty()) warn_void(why);
         break;
@@ -507,13 +515,13 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       if (recorder) recorder->void_trial();
       break;
     }
-    if (!failed && !fault) learner.end_time_limit();
+    if (!failed && !ended) learner.end_time_limit();
 
     TrialRecord rec;
     rec.trial = trial;
     rec.steps = std::min(steps, c.run.success_steps);
     rec.hold_s = rec.steps * dt;
-    rec.units_critic = rec.units_actor = learner.model().size();
+    rec.units_critic = rec.units_actor = learner.units();
     rec.success = !failed && !fault;
     rec.fault = fault;
     const std::int64_t late_now = env.late_periods();
@@ -552,7 +560,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       break;
     }
     if (c.run.checkpoint_every > 0 && trial % c.run.checkpoint_every == 0) {
-      learning::save_model(learner.model(), provenance(sum), (dir / "model.vrlm").string());
+      learning::save_model(learner.snapshot(), provenance(sum), (dir / "model.vrlm").string());
     }
   }
 
@@ -563,9 +571,9 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
   hardware_stop.now();
   trials_csv.close();
   if (recorder) recorder->close();
-  const learning::Model& kept = voided ? before_trial : learner.model();
+  const learning::LearnedModel kept = voided ? before_trial : learner.snapshot();
   // the units of the model as saved: an --init model's when no trial ended (issue 22 item 19)
-  sum.units_critic = sum.units_actor = kept.size();
+  sum.units_critic = sum.units_actor = kept.units();
   learning::save_model(kept, provenance(sum), (dir / "model.vrlm").string());
   write_file_atomically(dir / "trace.csv", trace.csv());
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -70,7 +70,7 @@ class RunObserver {
 
 /// A model to continue from, already read: what a record holds (vrl replay).
 struct InitialModel {
-  learning::Model model;
+  learning::LearnedModel model;
   nlohmann::json record;  ///< as summary.json and the model's provenance name it ("init_model")
 };
 

@@ -61,7 +61,7 @@ ReplayResult replay_run(const std::filesystem::path& record, RunOptions options,
   initial->record = meta.value("init_model", nlohmann::json(nullptr));
   if (!h.attachment.empty()) {
     initial->model =
-        learning::parse_model(h.attachment, record.string() + " (its initial model)").model;
+        learning::parse_model(h.attachment, record.string() + " (its initial model)").learned();
   } else if (!initial->record.is_null()) {
     throw fail("it names an initial model but does not hold it");
   }

@@ -71,6 +71,42 @@ void save_model(const Model& model, const nlohmann::json& provenance, const std:
   core::write_file_atomically(path, out);
 }
 
+void save_model(const LearnedModel& model, const nlohmann::json& provenance, const std::string& path) {
+  if (model.kind == LearnerKind::kActorCritic) {
+    save_model(model.actor_critic, provenance, path);
+    return;
+  }
+  const auto& p = model.linear;
+  nlohmann::json header = {
+      {"format", "vrl-model"},
+      {"version", kLearnerModelFormatVersion},
+      {"learner", to_string(model.kind)},
+      {"state", {"theta_rad", "theta_dot_rad_s", "x_m", "x_dot_m_s"}},
+      {"arrays", {"gains[4]", "sigma"}},
+      {"best_steps", p.best_steps},
+      {"settled", p.settled},
+      {"provenance", provenance},
+  };
+  const std::string text = header.dump();
+  std::string out;
+  out.append(kMagic, sizeof(kMagic));
+  put(out, static_cast<std::uint32_t>(kLearnerModelFormatVersion));
+  put(out, static_cast<std::uint32_t>(text.size()));
+  out += text;
+  for (double k : p.gains) put(out, k);
+  put(out, p.sigma);
+  put(out, fnv1a(out.data(), out.size()));
+  core::write_file_atomically(path, out);
+}
+
+LearnedModel LoadedModel::learned() const {
+  LearnedModel m;
+  m.kind = kind;
+  m.actor_critic = model;
+  m.linear = linear;
+  return m;
+}
+
 namespace {
 
 // Bounds a learner could have produced: the metric as learner.mu allows it, centres within
@@ -101,6 +137,56 @@ std::string implausible_values(const Model& m) {
     if (!(std::abs(m.w[k]) <= kMaxWeight)) return fmt::format("unit {} has actor weight {}, outside [-{}, {}]", k, m.w[k], kMaxWeight, kMaxWeight);
   }
   return {};
+}
+
+// a version-2 file: the learner its header names
+LoadedModel parse_learner_model(const std::string& in, const std::string& name) {
+  const auto fail = [&](const std::string& why) -> core::InputError {
+    return core::InputError(fmt::format("model file '{}': {}", name, why));
+  };
+  std::size_t at = 12;
+  const auto hlen = get<std::uint32_t>(in, at);
+  if (in.size() < at + hlen + 8) throw fail("truncated inside the header");
+  nlohmann::json header;
+  try {
+    header = nlohmann::json::parse(in.substr(at, hlen));
+  } catch (const nlohmann::json::exception& e) {
+    throw fail(std::string("corrupted header: ") + e.what());
+  }
+  at += hlen;
+  if (!header.is_object() || !header.contains("learner") || !header["learner"].is_string()) {
+    throw fail("header lacks 'learner'");
+  }
+  LoadedModel out;
+  out.header = header;
+  try {
+    from_string(header["learner"].get<std::string>(), out.kind);
+  } catch (const core::InputError&) {
+    throw fail(fmt::format("learner '{}' is not one this vrl knows (vrl learn --list-learners)",
+                           header["learner"].get<std::string>()));
+  }
+  if (out.kind != LearnerKind::kLinear) throw fail("a version-2 file of the actor-critic (it writes version 1)");
+  if (!header.contains("best_steps") || !header["best_steps"].is_number_integer() || !header.contains("settled") ||
+      !header["settled"].is_boolean()) {
+    throw fail("header lacks 'best_steps' or 'settled'");
+  }
+  const std::size_t need = at + 5 * sizeof(double) + 8;
+  if (in.size() < need) throw fail(fmt::format("truncated: the gains need {} bytes, the file has {}", need, in.size()));
+  if (in.size() > need) throw fail(fmt::format("{} unexpected bytes after the data", in.size() - need));
+  std::size_t sum_at = need - 8;
+  if (get<std::uint64_t>(in, sum_at) != fnv1a(in.data(), need - 8)) throw fail("corrupted: checksum mismatch");
+  auto& p = out.linear;
+  for (auto& k : p.gains) k = get<double>(in, at);
+  p.sigma = get<double>(in, at);
+  const auto best = header["best_steps"].get<long long>();
+  if (best < -1 || best > 1'000'000'000) throw fail(fmt::format("implausible best_steps {}", best));
+  p.best_steps = static_cast<int>(best);
+  p.settled = header["settled"].get<bool>();
+  for (int j = 0; j < kStateDim; ++j) {
+    if (!(std::abs(p.gains[j]) <= kMaxWeight)) throw fail(fmt::format("gain {} is {}, outside [-{}, {}]", j, p.gains[j], kMaxWeight, kMaxWeight));
+  }
+  if (!(p.sigma >= 0.0 && p.sigma <= 100.0)) throw fail(fmt::format("sigma is {}, outside [0, 100]", p.sigma));
+  return out;
 }
 
 }  // namespace
@@ -143,9 +229,10 @@ LoadedModel parse_model(const std::string& in, const std::string& name) {
   }
   std::size_t at = 8;
   const auto version = get<std::uint32_t>(in, at);
+  if (version == kLearnerModelFormatVersion) return parse_learner_model(in, name);
   if (version != kModelFormatVersion) {
-    throw fail(fmt::format("format version {} is not supported (this vrl reads version {})", version,
-                           kModelFormatVersion));
+    throw fail(fmt::format("format version {} is not supported (this vrl reads versions {} and {})", version,
+                           kModelFormatVersion, kLearnerModelFormatVersion));
   }
   const auto hlen = get<std::uint32_t>(in, at);
   if (size < at + hlen + 8) throw fail("truncated inside the header");

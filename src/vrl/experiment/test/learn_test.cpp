@@ -537,3 +537,68 @@ TEST(Learn, AClaimedFolderIsHeldUntilReleased) {
 
 }  // namespace
 }  // namespace vrl::experiment
+
+namespace vrl::experiment {
+namespace {
+
+// The linear learner on the paper's protocol: random search over feedback gains meets the stop
+// rule (6 successes of 10 minutes in a row) in the computer simulation well within its cap.
+TEST(LinearLearner, MeetsTheStopRuleInTheSimulation) {
+  for (const std::int64_t seed : {1, 2, 3}) {
+    Config c = small(300);
+    c.run.learner = learning::LearnerKind::kLinear;
+    c.run.seed = seed;
+    const auto dir = fresh_dir("linear-sim-" + std::to_string(seed));
+    const auto s = run(c, dir);
+    EXPECT_TRUE(s.reached) << "seed " << seed << ": " << s.trials << " trials";
+    EXPECT_EQ(s.units_critic, 0);
+    const auto m = learning::load_model((dir / "model.vrlm").string());
+    EXPECT_EQ(m.kind, learning::LearnerKind::kLinear);
+    EXPECT_TRUE(m.linear.settled);
+    // its config names the learner, so the run repeats from it
+    EXPECT_THAT(slurp(dir / "config.toml"), HasSubstr("learner = 'linear'"));
+  }
+}
+
+TEST(LinearLearner, TransfersItsGainsAndRefusesAnotherLearnersModel) {
+  Config c = small(300);
+  c.run.learner = learning::LearnerKind::kLinear;
+  const auto sim = fresh_dir("linear-transfer-sim");
+  ASSERT_TRUE(run(c, sim).reached);
+  // the sim's settled gains run unperturbed first on the virtual task
+  Config v = c;
+  v.run.env = EnvKind::kVirtual;
+  v.run.max_trials = 2;
+  const auto virt = fresh_dir("linear-transfer-virtual");
+  run(v, virt, (sim / "model.vrlm").string());
+  EXPECT_THAT(slurp(virt / "summary.json"), HasSubstr("\"learner\": \"linear\""));
+  // an actor-critic run does not take it, nor the linear learner an actor-critic's model
+  const auto ac = fresh_dir("linear-transfer-ac");
+  EXPECT_THAT([&] { run(small(2), ac, (sim / "model.vrlm").string()); },
+              ::testing::ThrowsMessage<core::InputError>(
+                  HasSubstr("the initial model is a 'linear' learner's, but this run's learner is 'actor_critic'")));
+  const auto ac_run = fresh_dir("linear-transfer-ac-model");
+  run(small(2), ac_run);
+  EXPECT_THAT([&] { run(c, fresh_dir("linear-transfer-x"), (ac_run / "model.vrlm").string()); },
+              ::testing::ThrowsMessage<core::InputError>(
+                  HasSubstr("the initial model is a 'actor_critic' learner's, but this run's learner is 'linear'")));
+}
+
+}  // namespace
+}  // namespace vrl::experiment
+
+namespace vrl::experiment {
+namespace {
+
+// eq. (1)'s exact state at rest is no frozen sensor: a pole started upright under a learner
+// that does not move holds theta = 0 to the last bit, a success, not a void trial
+TEST(FrozenTheta, TheSimulationsExactStateAtRestIsNoFault) {
+  Config c = small(1);
+  c.task.theta0_std_deg = 0.0;
+  const auto s = run(c, fresh_dir("exact-rest"));
+  EXPECT_EQ(s.faults, 0);
+  EXPECT_EQ(s.first_success, 1);
+}
+
+}  // namespace
+}  // namespace vrl::experiment
