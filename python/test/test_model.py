@@ -102,3 +102,26 @@ def test_bad_states(sim_run, bad, message):
         model.value(bad)
     with pytest.raises(ValueError, match=message):
         model.action(bad)
+
+
+def test_a_linear_learners_model(tmp_path):
+    s = vrl.learn(env="sim", seed=1, max_trials=200, learner="linear", out=tmp_path / "lin")
+    assert s["reached"] and s["units_critic"] == 0
+    model = vrl.Model.load(tmp_path / "lin" / "model.vrlm")
+    assert model.kind == "linear" and model.units == 0
+    assert model.header["learner"] == "linear" and model.header["settled"] is True
+    k = model.gains
+    assert k.shape == (4,) and np.all(np.isfinite(k)) and np.any(k != 0)
+    # its action is the clipped feedback of the normalised state, u_max 0.02 m
+    mu = np.array([50.0, 10.0, 50.0, 20.0])
+    states = states_near(np.random.default_rng(2), 50)
+    expect = 0.02 * np.clip((states * mu) @ k, -1.0, 1.0)
+    assert np.allclose(model.action(states), expect, rtol=0, atol=1e-15)
+    assert model.action(states[0]) == model.action(states[:1])[0]
+    with pytest.raises(ValueError, match="is a 'linear' learner's, which has no critic"):
+        model.value(states)
+    # the actor-critic's files say what they are too
+    ac = vrl.learn(env="sim", seed=1, max_trials=2, out=tmp_path / "ac")
+    assert vrl.Model.load(tmp_path / "ac" / "model.vrlm").kind == "actor_critic" and ac["trials"] == 2
+    with pytest.raises(ValueError, match="run.learner must be one of"):
+        vrl.learn(env="sim", learner="sac", out=tmp_path / "bad")
