@@ -14,11 +14,8 @@ trap 'rm -rf "$tmp"' EXIT
 prefix=$tmp/prefix
 fail() { echo "FAIL: $*"; exit 1; }
 
-# the trees are hidden in a mount namespace of the test's own: a machine that allows none skips
-if ! unshare --mount --propagation private true 2> "$tmp/unshare.log"; then
-  echo "SKIP: no private mount namespace here (unshare: $(cat "$tmp/unshare.log")); needs root"
-  exit 77
-fi
+source "$(dirname "$0")/hidden_trees.sh"
+need_mount_namespace "$tmp"
 cmake --install "$build" --prefix "$prefix" > "$tmp/install.log" || fail "cmake --install: $(tail -5 "$tmp/install.log")"
 for f in bin/vrl include/vrl/experiment/learn.h include/vrl/plugin/hardware_plugin.h lib/libvrl_core.a \
          lib/cmake/vrl/vrlConfig.cmake lib/cmake/vrl/vrlConfigVersion.cmake lib/cmake/vrl/vrlTargets.cmake \
@@ -57,10 +54,6 @@ CPP
 cat > "$tmp/inner.sh" <<INNER
 set -euo pipefail
 fail() { echo "FAIL: \$*"; exit 1; }
-# the trees out of sight: empty folders mounted over them, in this namespace only
-mount -t tmpfs -o size=1m vrl-hidden "$src"
-case "$build/" in "$src/"*) ;; *) mount -t tmpfs -o size=1m vrl-hidden "$build" ;; esac
-[ ! -e "$src/models/arm.xml" ] && [ ! -e "$build/bin/vrl" ] || fail "the trees are not hidden"
 cd "$tmp"
 v=$prefix/bin/vrl
 "\$v" --version
@@ -99,4 +92,4 @@ print("python: vrl", getattr(vrl, "__file__", "?"))
 PY
 echo "installed vrl ran from $prefix alone"
 INNER
-unshare --mount --propagation private bash "$tmp/inner.sh"
+run_with_trees_hidden "$src" "$build" "$tmp/inner.sh"

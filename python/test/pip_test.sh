@@ -14,10 +14,8 @@ tmp=$(mktemp -d /tmp/vrl-pip-XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 [ -d "$wheels" ] || { echo "SKIP: no wheels in $wheels (scripts/setup.sh keeps them)"; exit 77; }
-if ! unshare --mount --propagation private true 2> "$tmp/unshare.log"; then
-  echo "SKIP: no private mount namespace here (unshare: $(cat "$tmp/unshare.log")); needs root"
-  exit 77
-fi
+source "$(dirname "$0")/../../cmake/test/hidden_trees.sh"
+need_mount_namespace "$tmp"
 venv=$tmp/venv
 /usr/bin/python3 -m venv --system-site-packages "$venv"
 pip=("$venv/bin/pip" --disable-pip-version-check --no-input)
@@ -36,9 +34,6 @@ command -v ccache > /dev/null && settings+=(--config-settings=cmake.define.CMAKE
 cat > "$tmp/inner.sh" <<INNER
 set -euo pipefail
 fail() { echo "FAIL: \$*"; exit 1; }
-mount -t tmpfs -o size=1m vrl-hidden "$src"
-case "$build/" in "$src/"*) ;; *) mount -t tmpfs -o size=1m vrl-hidden "$build" ;; esac
-[ ! -e "$src/models/arm.xml" ] && [ ! -e "$build/bin/vrl" ] || fail "the trees are not hidden"
 cd "$tmp"
 py=$venv/bin/python
 "\$py" - <<'PY' || fail "the installed package"
@@ -74,4 +69,4 @@ left=\$(find "$venv/bin/vrl" "$venv/share/vrl" "$venv/lib/python3"*/site-package
 [ -z "\$left" ] || fail "pip uninstall left \$left"
 echo "pip-installed vrl ran from its venv alone"
 INNER
-unshare --mount --propagation private bash "$tmp/inner.sh"
+run_with_trees_hidden "$src" "$build" "$tmp/inner.sh"

@@ -98,7 +98,7 @@ std::vector<PluginSetting> recorded_plugin_settings(const toml::table& table) {
   std::vector<PluginSetting> out;
   if (const auto* t = table["plugin"].as_table()) {
     for (const auto& [k, v] : *t) {
-      if (v.is_number()) out.push_back({std::string(k.str()), "", 0.0});
+      if (v.is_number()) out.push_back({std::string(k.str()), "", 0.0, -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), ""});
     }
   }
   return out;

@@ -139,12 +139,9 @@ std::string implausible_values(const Model& m) {
   return {};
 }
 
-// a version-2 file: the learner its header names
-LoadedModel parse_learner_model(const std::string& in, const std::string& name) {
-  const auto fail = [&](const std::string& why) -> core::InputError {
-    return core::InputError(fmt::format("model file '{}': {}", name, why));
-  };
-  std::size_t at = 12;
+// the header's length and its JSON, from `at` (after the version) on
+template <class Fail>
+nlohmann::json read_header(const std::string& in, std::size_t& at, const Fail& fail) {
   const auto hlen = get<std::uint32_t>(in, at);
   if (in.size() < at + hlen + 8) throw fail("truncated inside the header");
   nlohmann::json header;
@@ -154,6 +151,16 @@ LoadedModel parse_learner_model(const std::string& in, const std::string& name) 
     throw fail(std::string("corrupted header: ") + e.what());
   }
   at += hlen;
+  return header;
+}
+
+// a version-2 file: the learner its header names
+LoadedModel parse_learner_model(const std::string& in, const std::string& name) {
+  const auto fail = [&](const std::string& why) -> core::InputError {
+    return core::InputError(fmt::format("model file '{}': {}", name, why));
+  };
+  std::size_t at = 12;
+  nlohmann::json header = read_header(in, at, fail);
   if (!header.is_object() || !header.contains("learner") || !header["learner"].is_string()) {
     throw fail("header lacks 'learner'");
   }
@@ -234,15 +241,7 @@ LoadedModel parse_model(const std::string& in, const std::string& name) {
     throw fail(fmt::format("format version {} is not supported (this vrl reads versions {} and {})", version,
                            kModelFormatVersion, kLearnerModelFormatVersion));
   }
-  const auto hlen = get<std::uint32_t>(in, at);
-  if (size < at + hlen + 8) throw fail("truncated inside the header");
-  nlohmann::json header;
-  try {
-    header = nlohmann::json::parse(in.substr(at, hlen));
-  } catch (const nlohmann::json::exception& e) {
-    throw fail(std::string("corrupted header: ") + e.what());
-  }
-  at += hlen;
+  nlohmann::json header = read_header(in, at, fail);
   if (!header.is_object() || !header.contains("units") || !header["units"].is_number_integer() ||
       !header.contains("mu") || !header["mu"].is_array() || header["mu"].size() != 4) {
     throw fail("header lacks 'units' or a 4-element 'mu'");

@@ -460,7 +460,7 @@ TEST(RemoteEnvChecks, AHardwareFaultInEveryTrialAbortsTheRunWithItsFilesWhole) {
   RemoteEnv env(set.c, set.options());
   experiment::RunOptions opt;
   opt.out_dir = (set.dir / "run").string();
-  experiment::claim_run_dir(opt.out_dir, false);
+  const auto out_lock = experiment::claim_run_dir(opt.out_dir, false);
   const auto s = experiment::run_learning(set.c, env, opt);
   EXPECT_THAT(s.aborted, HasSubstr("10 trials in a row were void: virtual environment: the device at"));
   EXPECT_THAT(s.aborted, HasSubstr("sent no readings in DeviceReading.stream_*"));
@@ -487,7 +487,7 @@ TEST(RemoteEnvChecks, TheRunsEndStopsEveryNodeOnceBeforeTheEnvironmentIsDestroye
     EXPECT_FALSE(env.needs_watchdog());  // its links time out on their own
     experiment::RunOptions opt;
     opt.out_dir = (set.dir / "run").string();
-    experiment::claim_run_dir(opt.out_dir, false);
+    const auto out_lock = experiment::claim_run_dir(opt.out_dir, false);
     const auto s = experiment::run_learning(set.c, env, opt);
     ASSERT_TRUE(s.aborted.empty()) << s.aborted;
     // the environment is still alive: the stop came from the run's end, not from a destructor
@@ -510,7 +510,7 @@ TEST(RemoteEnvChecks, TheRunsEndStopsEveryNodeOnceBeforeTheEnvironmentIsDestroye
       RemoteEnv env(set.c, set.options());
       experiment::RunOptions opt;
       opt.out_dir = (set.dir / "run").string();
-      experiment::claim_run_dir(opt.out_dir, false);
+      const auto out_lock = experiment::claim_run_dir(opt.out_dir, false);
       const auto s = experiment::run_learning(set.c, env, opt);
       ASSERT_THAT(s.aborted, HasSubstr("10 trials in a row were void"));
       robot_log = slurp(set.dir / "robot.log");
