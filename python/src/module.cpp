@@ -474,6 +474,7 @@ class PyModel {
     auto loaded = learning::load_model(path);
     kind_ = loaded.kind;
     linear_ = loaded.linear;
+    lqr_ = loaded.lqr;
     model_ = std::move(loaded.model);
     if (kind_ != learning::LearnerKind::kActorCritic) model_.basis = learning::GaussianBasis(params_.mu);
     header_ = loaded.header.dump();
@@ -482,7 +483,8 @@ class PyModel {
   std::string kind() const { return std::string(learning::to_string(kind_)); }
   py::array_t<double> gains() const {
     py::array_t<double> a(learning::kStateDim);
-    for (int j = 0; j < learning::kStateDim; ++j) a.mutable_data()[j] = linear_.gains[j];
+    const auto& k = kind_ == learning::LearnerKind::kLqr ? lqr_.gains : linear_.gains;
+    for (int j = 0; j < learning::kStateDim; ++j) a.mutable_data()[j] = k[j];
     return a;
   }
 
@@ -545,6 +547,14 @@ class PyModel {
       }
       return out;
     }
+    if (kind_ == learning::LearnerKind::kLqr) {
+      // the fitted model's feedback without exploration, as the model-based learner acts
+      for (py::ssize_t i = 0; i < n; ++i) {
+        const learning::State s{in(i, 0), in(i, 1), in(i, 2), in(i, 3)};
+        o[i] = learning::lqr_action(lqr_, params_.mu, params_.u_max_m, params_.u_bias_m, s);
+      }
+      return out;
+    }
     const auto g = parse_sigmoid();
     for (py::ssize_t i = 0; i < n; ++i) {
       const learning::State s{in(i, 0), in(i, 1), in(i, 2), in(i, 3)};
@@ -564,6 +574,7 @@ class PyModel {
   std::string path_;
   learning::LearnerKind kind_ = learning::LearnerKind::kActorCritic;
   learning::LinearPolicy linear_;
+  learning::LqrModel lqr_;
   learning::Model model_;
   std::string header_;
   learning::AlignedVector scratch_;

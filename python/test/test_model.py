@@ -125,3 +125,15 @@ def test_a_linear_learners_model(tmp_path):
     assert vrl.Model.load(tmp_path / "ac" / "model.vrlm").kind == "actor_critic" and ac["trials"] == 2
     with pytest.raises(ValueError, match="run.learner must be one of"):
         vrl.learn(env="sim", learner="sac", out=tmp_path / "bad")
+
+
+def test_a_model_based_learners_model(tmp_path):
+    s = vrl.learn(env="sim", seed=2, max_trials=60, learner="lqr", out=tmp_path / "lqr")
+    assert s["reached"]
+    model = vrl.Model.load(tmp_path / "lqr" / "model.vrlm")
+    assert model.kind == "lqr" and model.header["fitted"] and model.header["transitions"] > 20
+    states = states_near(np.random.default_rng(3), 20)
+    mu = np.array([50.0, 10.0, 50.0, 20.0])
+    assert np.allclose(model.action(states), 0.02 * np.clip(-(states * mu) @ model.gains, -1.0, 1.0), rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="is a 'lqr' learner's, which has no critic"):
+        model.value(states[0])

@@ -76,8 +76,9 @@ def learn(env=None, seed=None, config=None, set=None, max_trials=None, init=None
 class Model:
     """A model file (model.vrlm): the critic V(s) and the actor's mean move u(s).
 
-    `kind` names the learner that wrote it ("actor_critic", "linear"); a linear learner's model
-    has its gains (`gains`) and an action, but no critic: value() raises ValueError.
+    `kind` names the learner that wrote it ("actor_critic", "linear" or "lqr"); the linear and the
+    model-based (lqr) learners' models have their feedback gains (`gains`) and an action, but
+    no critic: value() raises ValueError.
 
     The action needs the learner's learner.u_max_m, learner.u_bias_m and learner.sigmoid,
     which the model file does not hold: pass the run's config (its config.toml) when it
@@ -115,7 +116,8 @@ class Model:
 
     @property
     def gains(self):
-        """The linear learner's gains k of the normalised state (mu * s); zeros for the actor-critic's."""
+        """The gains of the normalised state (mu * s): u / u_max = clip(k . mu s) for "linear",
+        clip(-k . mu s) for "lqr"; zeros for the actor-critic's."""
         return self._core.gains
 
     @property

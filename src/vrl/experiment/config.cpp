@@ -55,6 +55,7 @@ void validate(const Config& c) {
   core::require(std::abs(c.reward.failure) <= 100.0, "reward.failure", "in [-100, 100]", c.reward.failure);
   learning::validate(c.learner);
   learning::validate(c.linear);
+  learning::validate(c.lqr);
   // periods a robot and its simulation can keep (the net tests' 20 µs physics step the shortest);
   // a 1e-308 s step would be accepted by "> 0" and never end a trial
   core::require(c.timing.physics_dt_s >= 1e-5 && c.timing.physics_dt_s <= 0.01, "timing.physics_dt_s",

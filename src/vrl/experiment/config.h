@@ -104,6 +104,7 @@ struct Config {
   RewardParams reward;
   learning::LearnerParams learner;
   learning::LinearParams linear;  ///< the linear learner's (run.learner = "linear")
+  learning::LqrParams lqr;        ///< the model-based learner's (run.learner = "lqr")
   envs::TaskParams task;
   envs::TimingParams timing;
   envs::HardwareParams hardware = calibrated_hardware();
@@ -118,7 +119,7 @@ struct Config {
 template <class V, class C>
 void visit(V& v, C& c) {
   v("run.env", c.run.env, "sim | virtual | real");
-  v("run.learner", c.run.learner, "actor_critic | linear (vrl learn --list-learners)");
+  v("run.learner", c.run.learner, "actor_critic | linear | lqr (vrl learn --list-learners)");
   v("run.seed", c.run.seed);
   v("run.max_trials", c.run.max_trials);
   v("run.success_steps", c.run.success_steps, "control steps");
@@ -153,6 +154,10 @@ void visit(V& v, C& c) {
   v("linear.grow", c.linear.grow);
   v("linear.shrink", c.linear.shrink);
   v("linear.forget", c.linear.forget, "best hold's factor per trial that misses it");
+  v("lqr.min_transitions", c.lqr.min_transitions, "decisions before the first fit");
+  v("lqr.ridge", c.lqr.ridge, "per transition, normalised units");
+  v("lqr.r", c.lqr.r, "weight of (u / u_max)^2");
+  v("lqr.explore", c.lqr.explore, "u_max");
   auto& t = c.task;
   v("pendulum.alpha1", t.pendulum.alpha1);
   v("pendulum.dt_s", t.pendulum.dt_s, "s");

@@ -295,7 +295,7 @@ RunSummary run_learning(const Config& c, envs::Env& world, const RunOptions& opt
       learning::parse_model(init_bytes, options.init_model);
     }
   }
-  auto learner_ptr = learning::make_learner({c.run.learner, c.learner, c.linear}, std::move(initial));
+  auto learner_ptr = learning::make_learner({c.run.learner, c.learner, c.linear, c.lqr}, std::move(initial));
   learning::Learner& learner = *learner_ptr;
 
   // an earlier run's summary goes first: from here on the folder's files are this run's, and

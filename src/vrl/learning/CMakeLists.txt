@@ -1,4 +1,4 @@
-add_library(vrl_learning basis.cpp actor_critic.cpp linear_search.cpp learner.cpp model_file.cpp)
+add_library(vrl_learning basis.cpp actor_critic.cpp linear_search.cpp model_lqr.cpp learner.cpp model_file.cpp)
 add_library(vrl::learning ALIAS vrl_learning)
 target_link_libraries(vrl_learning PUBLIC vrl::core nlohmann_json::nlohmann_json)
 

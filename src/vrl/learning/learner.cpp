@@ -10,11 +10,13 @@
 namespace vrl::learning {
 namespace {
 
-constexpr std::array<LearnerInfo, 2> kLearners = {{
+constexpr std::array<LearnerInfo, 3> kLearners = {{
     {LearnerKind::kActorCritic, "actor_critic",
      "the paper's actor-critic on an adaptive normalized Gaussian basis (eqs. 2-11; [learner])"},
     {LearnerKind::kLinear, "linear",
      "random search over linear feedback gains, kept when a trial holds as long as the best ([linear])"},
+    {LearnerKind::kLqr, "lqr",
+     "least-squares fit of the decision-to-decision dynamics and its LQR feedback, refitted every trial ([lqr])"},
 }};
 
 class ActorCriticLearner final : public Learner {
@@ -66,6 +68,33 @@ class LinearLearner final : public Learner {
   LinearSearch search_;
 };
 
+class LqrLearner final : public Learner {
+ public:
+  LqrLearner(const LearnerSettings& s, LqrModel m)
+      : lqr_(s.lqr, s.actor_critic.mu, s.actor_critic.u_max_m, s.actor_critic.u_bias_m, m) {}
+  LearnerKind kind() const override { return LearnerKind::kLqr; }
+  void begin_trial() override { lqr_.begin_trial(); }
+  Decision decide(const State& s, double /*reward*/, core::Rng& rng) override {
+    Decision d;
+    d.u_m = lqr_.decide(s, rng);
+    d.sigma = lqr_.exploration();
+    return d;
+  }
+  void end_failure(double /*reward*/, const State& failing_state) override { lqr_.end_failure(failing_state); }
+  void end_time_limit() override { lqr_.end_time_limit(); }
+  void end_void() override { lqr_.end_void(); }
+  LearnedModel snapshot() const override {
+    LearnedModel m;
+    m.kind = LearnerKind::kLqr;
+    m.lqr = lqr_.model();
+    return m;
+  }
+  int units() const override { return 0; }
+
+ private:
+  ModelLqr lqr_;
+};
+
 // another run's gains on a new task: settled ones tried as they are first; their record was
 // on the other task
 LinearPolicy carried_over(LinearPolicy p) {
@@ -103,6 +132,9 @@ std::unique_ptr<Learner> make_learner(const LearnerSettings& settings, std::opti
     case LearnerKind::kLinear:
       // a model carried over runs as it is first: the search starts again from its gains
       return std::make_unique<LinearLearner>(settings, initial ? carried_over(initial->linear) : LinearPolicy{});
+    case LearnerKind::kLqr:
+      // the other task's transitions stay in the fit; its settled gains run as they are first
+      return std::make_unique<LqrLearner>(settings, initial ? initial->lqr : LqrModel{});
   }
   VRL_CHECK(false && "every learner is built above");
   return nullptr;

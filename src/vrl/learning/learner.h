@@ -10,6 +10,7 @@
 #include "vrl/core/rng.h"
 #include "vrl/learning/actor_critic.h"
 #include "vrl/learning/linear_search.h"
+#include "vrl/learning/model_lqr.h"
 
 namespace vrl::learning {
 
@@ -17,9 +18,10 @@ namespace vrl::learning {
 enum class LearnerKind {
   kActorCritic,  ///< "actor_critic": the paper's, eqs. (2)-(11)
   kLinear,       ///< "linear": random search over linear feedback gains
+  kLqr,          ///< "lqr": a least-squares fit of the dynamics, and its LQR feedback
 };
 
-/// The names run.learner takes ("actor_critic", "linear").
+/// The names run.learner takes ("actor_critic", "linear", "lqr").
 std::string_view to_string(LearnerKind k);
 /// Parses those names; throws core::InputError naming run.learner and its values otherwise.
 void from_string(std::string_view text, LearnerKind& out);
@@ -37,6 +39,7 @@ struct LearnedModel {
   LearnerKind kind = LearnerKind::kActorCritic;
   Model actor_critic;   ///< kActorCritic: the basis and both networks
   LinearPolicy linear;  ///< kLinear: the gains and the search's state
+  LqrModel lqr;         ///< kLqr: the fit's statistics and its gains
   /// Units of the basis for trials.csv's units columns (0 for a learner without one).
   int units() const { return kind == LearnerKind::kActorCritic ? actor_critic.size() : 0; }
 };
@@ -46,6 +49,7 @@ struct LearnerSettings {
   LearnerKind kind = LearnerKind::kActorCritic;
   LearnerParams actor_critic;
   LinearParams linear;
+  LqrParams lqr;
 };
 
 /// One learner's mutable state over a run. decide() is called once per decision with the

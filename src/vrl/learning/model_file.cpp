@@ -76,25 +76,38 @@ void save_model(const LearnedModel& model, const nlohmann::json& provenance, con
     save_model(model.actor_critic, provenance, path);
     return;
   }
-  const auto& p = model.linear;
   nlohmann::json header = {
       {"format", "vrl-model"},
       {"version", kLearnerModelFormatVersion},
       {"learner", to_string(model.kind)},
       {"state", {"theta_rad", "theta_dot_rad_s", "x_m", "x_dot_m_s"}},
-      {"arrays", {"gains[4]", "sigma"}},
-      {"best_steps", p.best_steps},
-      {"settled", p.settled},
-      {"provenance", provenance},
   };
+  std::vector<double> data;
+  if (model.kind == LearnerKind::kLinear) {
+    const auto& p = model.linear;
+    header["arrays"] = {"gains[4]", "sigma"};
+    header["best_steps"] = p.best_steps;
+    header["settled"] = p.settled;
+    data.assign(p.gains.begin(), p.gains.end());
+    data.push_back(p.sigma);
+  } else {
+    const auto& m = model.lqr;
+    header["arrays"] = {"gains[4]", "gram[6][6]", "cross[6][4]"};
+    header["transitions"] = m.transitions;
+    header["fitted"] = m.fitted;
+    header["settled"] = m.settled;
+    data.assign(m.gains.begin(), m.gains.end());
+    data.insert(data.end(), m.gram.begin(), m.gram.end());
+    data.insert(data.end(), m.cross.begin(), m.cross.end());
+  }
+  header["provenance"] = provenance;
   const std::string text = header.dump();
   std::string out;
   out.append(kMagic, sizeof(kMagic));
   put(out, static_cast<std::uint32_t>(kLearnerModelFormatVersion));
   put(out, static_cast<std::uint32_t>(text.size()));
   out += text;
-  for (double k : p.gains) put(out, k);
-  put(out, p.sigma);
+  for (double x : data) put(out, x);
   put(out, fnv1a(out.data(), out.size()));
   core::write_file_atomically(path, out);
 }
@@ -104,6 +117,7 @@ LearnedModel LoadedModel::learned() const {
   m.kind = kind;
   m.actor_critic = model;
   m.linear = linear;
+  m.lqr = lqr;
   return m;
 }
 
@@ -172,27 +186,56 @@ LoadedModel parse_learner_model(const std::string& in, const std::string& name) 
     throw fail(fmt::format("learner '{}' is not one this vrl knows (vrl learn --list-learners)",
                            header["learner"].get<std::string>()));
   }
-  if (out.kind != LearnerKind::kLinear) throw fail("a version-2 file of the actor-critic (it writes version 1)");
-  if (!header.contains("best_steps") || !header["best_steps"].is_number_integer() || !header.contains("settled") ||
-      !header["settled"].is_boolean()) {
-    throw fail("header lacks 'best_steps' or 'settled'");
+  if (out.kind == LearnerKind::kActorCritic) throw fail("a version-2 file of the actor-critic (it writes version 1)");
+  const auto need_int = [&](const char* key) {
+    if (!header.contains(key) || !header[key].is_number_integer()) throw fail(fmt::format("header lacks '{}'", key));
+    return header[key].get<long long>();
+  };
+  const auto need_bool = [&](const char* key) {
+    if (!header.contains(key) || !header[key].is_boolean()) throw fail(fmt::format("header lacks '{}'", key));
+    return header[key].get<bool>();
+  };
+  const bool linear = out.kind == LearnerKind::kLinear;
+  const std::size_t n = linear ? 5 : kStateDim + LqrModel::kFeatures * (LqrModel::kFeatures + kStateDim);
+  const std::size_t need = at + n * sizeof(double) + 8;
+  if (in.size() < need) {
+    throw fail(fmt::format("truncated: the {} learner's data need {} bytes, the file has {}", to_string(out.kind), need,
+                           in.size()));
   }
-  const std::size_t need = at + 5 * sizeof(double) + 8;
-  if (in.size() < need) throw fail(fmt::format("truncated: the gains need {} bytes, the file has {}", need, in.size()));
   if (in.size() > need) throw fail(fmt::format("{} unexpected bytes after the data", in.size() - need));
   std::size_t sum_at = need - 8;
   if (get<std::uint64_t>(in, sum_at) != fnv1a(in.data(), need - 8)) throw fail("corrupted: checksum mismatch");
-  auto& p = out.linear;
-  for (auto& k : p.gains) k = get<double>(in, at);
-  p.sigma = get<double>(in, at);
-  const auto best = header["best_steps"].get<long long>();
-  if (best < -1 || best > 1'000'000'000) throw fail(fmt::format("implausible best_steps {}", best));
-  p.best_steps = static_cast<int>(best);
-  p.settled = header["settled"].get<bool>();
-  for (int j = 0; j < kStateDim; ++j) {
-    if (!(std::abs(p.gains[j]) <= kMaxWeight)) throw fail(fmt::format("gain {} is {}, outside [-{}, {}]", j, p.gains[j], kMaxWeight, kMaxWeight));
+  std::vector<double> data(n);
+  for (auto& x : data) x = get<double>(in, at);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(data[i])) throw fail(fmt::format("value {} of the data is not finite ({})", i, data[i]));
   }
-  if (!(p.sigma >= 0.0 && p.sigma <= 100.0)) throw fail(fmt::format("sigma is {}, outside [0, 100]", p.sigma));
+  State gains;
+  std::copy(data.begin(), data.begin() + kStateDim, gains.begin());
+  for (int j = 0; j < kStateDim; ++j) {
+    if (!(std::abs(gains[j]) <= kMaxWeight)) throw fail(fmt::format("gain {} is {}, outside [-{}, {}]", j, gains[j], kMaxWeight, kMaxWeight));
+  }
+  if (linear) {
+    auto& p = out.linear;
+    p.gains = gains;
+    p.sigma = data[kStateDim];
+    const auto best = need_int("best_steps");
+    if (best < -1 || best > 1'000'000'000) throw fail(fmt::format("implausible best_steps {}", best));
+    p.best_steps = static_cast<int>(best);
+    p.settled = need_bool("settled");
+    if (!(p.sigma >= 0.0 && p.sigma <= 100.0)) throw fail(fmt::format("sigma is {}, outside [0, 100]", p.sigma));
+  } else {
+    auto& m = out.lqr;
+    m.gains = gains;
+    auto it = data.begin() + kStateDim;
+    std::copy(it, it + static_cast<std::ptrdiff_t>(m.gram.size()), m.gram.begin());
+    it += static_cast<std::ptrdiff_t>(m.gram.size());
+    std::copy(it, it + static_cast<std::ptrdiff_t>(m.cross.size()), m.cross.begin());
+    m.transitions = need_int("transitions");
+    if (m.transitions < 0) throw fail(fmt::format("implausible transitions {}", m.transitions));
+    m.fitted = need_bool("fitted");
+    m.settled = need_bool("settled");
+  }
   return out;
 }
 

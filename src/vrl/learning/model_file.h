@@ -8,7 +8,8 @@
 //   u32      header length H
 //   H bytes  JSON header: state names and units, mu, unit count, array layout, provenance
 //   doubles  version 1: centres (K x 4, unit-major, state units), critic weights v (K), actor
-//            weights w (K); version 2, "linear": the gains (4) and the search's sigma
+//            weights w (K); version 2, "linear": the gains (4) and the search's sigma;
+//            "lqr": the gains (4), the fit's Gram matrix (6 x 6) and cross products (6 x 4)
 //   u64      FNV-1a checksum of every byte before it
 
 #include <string>
@@ -35,6 +36,7 @@ struct LoadedModel {
   Model model;            ///< the actor-critic's (empty in another learner's file)
   LearnerKind kind = LearnerKind::kActorCritic;
   LinearPolicy linear;    ///< the linear learner's (kLinear)
+  LqrModel lqr;           ///< the model-based learner's (kLqr)
   nlohmann::json header;  ///< the whole header, provenance included
   LearnedModel learned() const;
 };

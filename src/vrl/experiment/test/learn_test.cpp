@@ -602,3 +602,35 @@ TEST(FrozenTheta, TheSimulationsExactStateAtRestIsNoFault) {
 
 }  // namespace
 }  // namespace vrl::experiment
+
+namespace vrl::experiment {
+namespace {
+
+// The model-based learner: a least-squares fit of the dynamics and its LQR feedback meet the
+// stop rule in the computer simulation within a few tens of trials, and its fit carries over
+TEST(LqrLearner, MeetsTheStopRuleInTheSimulationAndTransfers) {
+  for (const std::int64_t seed : {1, 2, 3}) {
+    Config c = small(60);
+    c.run.learner = learning::LearnerKind::kLqr;
+    c.run.seed = seed;
+    const auto dir = fresh_dir("lqr-sim-" + std::to_string(seed));
+    const auto s = run(c, dir);
+    EXPECT_TRUE(s.reached) << "seed " << seed << ": " << s.trials << " trials";
+    const auto m = learning::load_model((dir / "model.vrlm").string());
+    EXPECT_EQ(m.kind, learning::LearnerKind::kLqr);
+    EXPECT_TRUE(m.lqr.fitted && m.lqr.settled);
+    EXPECT_GT(m.lqr.transitions, 20);
+    if (seed == 1) {
+      Config v = c;
+      v.run.env = EnvKind::kVirtual;
+      v.run.max_trials = 1;
+      const auto virt = fresh_dir("lqr-transfer-virtual");
+      run(v, virt, (dir / "model.vrlm").string());
+      // the settled feedback runs as it is, and the virtual trial's transitions join the fit
+      EXPECT_EQ(learning::load_model((virt / "model.vrlm").string()).lqr.transitions, m.lqr.transitions + 5999);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vrl::experiment

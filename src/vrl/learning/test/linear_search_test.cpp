@@ -125,7 +125,7 @@ TEST(LinearSearch, BadParametersAreNamed) {
 }
 
 TEST(Learner, NamesAndKindsRoundTrip) {
-  ASSERT_EQ(learners().size(), 2u);
+  ASSERT_EQ(learners().size(), 3u);
   for (const auto& l : learners()) {
     LearnerKind k{};
     from_string(l.name, k);
@@ -134,7 +134,7 @@ TEST(Learner, NamesAndKindsRoundTrip) {
   }
   LearnerKind k{};
   EXPECT_THAT([&] { from_string("sac", k); },
-              ::testing::ThrowsMessage<core::InputError>(HasSubstr("run.learner must be one of \"actor_critic\", \"linear\" (got \"sac\")")));
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("run.learner must be one of \"actor_critic\", \"linear\", \"lqr\" (got \"sac\")")));
 }
 
 TEST(Learner, AnotherLearnersModelIsRefusedNamingBoth) {
@@ -224,7 +224,7 @@ TEST(LinearModelFile, DamagedFilesAreNamed) {
     bytes.assign(std::istreambuf_iterator<char>(f), {});
   }
   EXPECT_THAT([&] { parse_model(bytes.substr(0, bytes.size() - 10), "t"); },
-              ::testing::ThrowsMessage<core::InputError>(HasSubstr("model file 't': truncated: the gains need")));
+              ::testing::ThrowsMessage<core::InputError>(HasSubstr("model file 't': truncated: the linear learner's data need")));
   auto flipped = bytes;
   flipped[bytes.size() - 12] ^= 1;
   EXPECT_THAT([&] { parse_model(flipped, "t"); },
@@ -235,6 +235,90 @@ TEST(LinearModelFile, DamagedFilesAreNamed) {
   other.replace(at, 8, "\"lineax\"");
   EXPECT_THAT([&] { parse_model(other, "t"); },
               ::testing::ThrowsMessage<core::InputError>(HasSubstr("learner 'lineax' is not one this vrl knows")));
+}
+
+}  // namespace
+}  // namespace vrl::learning
+
+namespace vrl::learning {
+namespace {
+
+// a decoupled system in the normalised state z = mu s and move v = u / u_max: z0' = a z0 + b v,
+// the other components decay on their own (z' = z / 2), beyond the move's reach; its LQR gain
+// (Q = I, R = r) in closed form from the scalar Riccati equation
+// b^2 p^2 + (r - r a^2 - b^2) p - r = 0, and no gain on the others
+TEST(ModelLqr, FitsTheDynamicsAndGivesTheirLqrGain) {
+  const double a = 1.2, b = 0.3, u_max = 0.02;
+  LqrParams params;
+  params.ridge = 0.0;
+  params.r = 0.5;
+  ModelLqr l(params, kMu, u_max, 0.0, {});
+  core::Rng rng(11), world(12);
+  const auto next = [&](const State& s, double u) {
+    State z{};
+    z[0] = a * (kMu[0] * s[0]) + b * (u / u_max);
+    for (int j = 1; j < kStateDim; ++j) z[j] = 0.5 * (kMu[j] * s[j]);
+    State out{};
+    for (int j = 0; j < kStateDim; ++j) out[j] = z[j] / kMu[j];
+    return out;
+  };
+  for (int t = 0; t < 3; ++t) {
+    l.begin_trial();
+    State s{};
+    for (auto& x : s) x = 0.01 * world.normal();
+    for (int n = 0; n < 15; ++n) {
+      const double u = l.decide(s, rng);
+      s = next(s, u);
+    }
+    l.end_failure(next(s, l.decide(s, rng)));
+  }
+  l.begin_trial();
+  ASSERT_TRUE(l.model().fitted);
+  EXPECT_EQ(l.model().transitions, 3 * 15);  // 16 decisions a trial; the cut-short last is left out
+  const double r = params.r;
+  const double q = r - r * a * a - b * b;
+  const double p = (-q + std::sqrt(q * q + 4 * b * b * r)) / (2 * b * b);
+  const double k = a * b * p / (r + b * b * p);
+  EXPECT_NEAR(l.model().gains[0], k, 1e-8);
+  for (int j = 1; j < kStateDim; ++j) EXPECT_NEAR(l.model().gains[j], 0.0, 1e-8);
+  // the action is that feedback, without exploration once settled
+  l.end_time_limit();
+  EXPECT_TRUE(l.model().settled);
+  l.begin_trial();
+  const State s{0.001, 0, 0, 0};
+  EXPECT_DOUBLE_EQ(l.decide(s, rng), lqr_action(l.model(), kMu, u_max, 0.0, s));
+  EXPECT_NEAR(lqr_action(l.model(), kMu, u_max, 0.0, s), u_max * -k * kMu[0] * 0.001, 1e-10);
+  EXPECT_EQ(l.exploration(), 0.0);
+}
+
+TEST(ModelLqr, AVoidTrialLeavesTheFitAsItWas) {
+  ModelLqr l({}, kMu, 0.02, 0.0, {});
+  core::Rng rng(1);
+  l.begin_trial();
+  for (int n = 0; n < 10; ++n) l.decide({0.001 * n, 0, 0, 0}, rng);
+  l.end_void();
+  EXPECT_EQ(l.model().transitions, 0);
+  EXPECT_EQ(l.model().gram, LqrModel{}.gram);
+}
+
+TEST(ModelLqr, ItsModelFileRoundTripsBitForBit) {
+  LearnedModel m;
+  m.kind = LearnerKind::kLqr;
+  for (std::size_t i = 0; i < m.lqr.gram.size(); ++i) m.lqr.gram[i] = 1.0 / static_cast<double>(i + 3);
+  for (std::size_t i = 0; i < m.lqr.cross.size(); ++i) m.lqr.cross[i] = -std::sqrt(static_cast<double>(i));
+  m.lqr.gains = {0.5, -1.5, 2.0 / 3.0, 1e-9};
+  m.lqr.transitions = 987;
+  m.lqr.fitted = true;
+  const auto path = temp_path("lqr.vrlm");
+  save_model(m, {}, path);
+  const auto loaded = load_model(path);
+  EXPECT_EQ(loaded.kind, LearnerKind::kLqr);
+  EXPECT_EQ(loaded.lqr.gram, m.lqr.gram);
+  EXPECT_EQ(loaded.lqr.cross, m.lqr.cross);
+  EXPECT_EQ(loaded.lqr.gains, m.lqr.gains);
+  EXPECT_EQ(loaded.lqr.transitions, 987);
+  EXPECT_TRUE(loaded.lqr.fitted);
+  EXPECT_FALSE(loaded.lqr.settled);
 }
 
 }  // namespace
