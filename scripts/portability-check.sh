@@ -16,8 +16,10 @@ marches=("$@")
 work=$(mktemp -d "${TMPDIR:-/tmp}/vrl-portability.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
-# the runs: every environment, short enough for CI, long enough to grow a basis of ~100 units
-runs=("sim --max-trials 300" "virtual --max-trials 60" "real --max-trials 60")
+# the runs: every environment, short enough for CI, long enough to grow a basis of ~100 units;
+# then the other learners (the model-based one's fit and Riccati iteration, the linear search)
+runs=("sim --max-trials 300" "virtual --max-trials 60" "real --max-trials 60"
+      "sim --max-trials 20 --learner lqr" "real --max-trials 10 --learner lqr" "sim --max-trials 40 --learner linear")
 
 run_all() {  # binary, folder, [env prefix]
   local bin=$1 dir=$2; shift 2

@@ -1,7 +1,5 @@
 #include "vrl/learning/model_lqr.h"
 
-#include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 
@@ -60,32 +58,97 @@ void ModelLqr::commit() {
 
 void ModelLqr::refit() {
   if (model_.transitions < params_.min_transitions) return;
-  Eigen::Matrix<double, kF, kF> G;
-  Eigen::Matrix<double, kF, kS> H;
+  // Plain loops in a fixed order, not Eigen's kernels: with -ffp-contract=off they give the
+  // same bits on every -march (Eigen's would use FMA where the build has it).
+  double G[kF][kF], L[kF][kF] = {}, theta[kF][kS];
   for (int a = 0; a < kF; ++a) {
-    for (int b = 0; b < kF; ++b) G(a, b) = model_.gram[a * kF + b];
-    for (int j = 0; j < kS; ++j) H(a, j) = model_.cross[a * kS + j];
+    for (int b = 0; b < kF; ++b) G[a][b] = model_.gram[a * kF + b];
+    G[a][a] += params_.ridge * static_cast<double>(model_.transitions);
   }
-  G.diagonal().array() += params_.ridge * static_cast<double>(model_.transitions);
-  const Eigen::Matrix<double, kF, kS> theta = G.ldlt().solve(H);
+  // G = L L^T (G is a Gram matrix plus a ridge: symmetric, and positive definite when the
+  // transitions span the features); a non-positive pivot means they do not, and the fit waits
+  for (int i = 0; i < kF; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double sum = G[i][j];
+      for (int k = 0; k < j; ++k) sum -= L[i][k] * L[j][k];
+      if (i == j) {
+        if (!(sum > 0.0)) return;
+        L[i][i] = std::sqrt(sum);
+      } else {
+        L[i][j] = sum / L[j][j];
+      }
+    }
+  }
+  for (int c = 0; c < kS; ++c) {
+    double y[kF];
+    for (int i = 0; i < kF; ++i) {
+      double sum = model_.cross[i * kS + c];
+      for (int k = 0; k < i; ++k) sum -= L[i][k] * y[k];
+      y[i] = sum / L[i][i];
+    }
+    for (int i = kF - 1; i >= 0; --i) {
+      double sum = y[i];
+      for (int k = i + 1; k < kF; ++k) sum -= L[k][i] * theta[k][c];
+      theta[i][c] = sum / L[i][i];
+    }
+  }
   // z' = A z + B v + c in the normalised state z = mu s and move v = u / u_max
-  const Eigen::Matrix<double, kS, kS> A = theta.topRows<kS>().transpose();
-  const Eigen::Matrix<double, kS, 1> B = theta.row(kS).transpose();
-  // the discrete Riccati equation by iteration, Q = I, R = r
-  Eigen::Matrix<double, kS, kS> P = Eigen::Matrix<double, kS, kS>::Identity();
-  Eigen::Matrix<double, 1, kS> K = Eigen::Matrix<double, 1, kS>::Zero();
-  for (int it = 0; it < 2000; ++it) {
-    const double denom = params_.r + (B.transpose() * P * B)(0, 0);
-    K = (B.transpose() * P * A) / denom;
-    const Eigen::Matrix<double, kS, kS> next =
-        Eigen::Matrix<double, kS, kS>::Identity() + A.transpose() * P * A - A.transpose() * P * B * K;
-    const double change = (next - P).cwiseAbs().maxCoeff();
-    P = 0.5 * (next + next.transpose());
-    if (!P.allFinite()) return;  // no stabilising feedback of this fit: keep the gains
-    if (change <= 1e-10 * (1.0 + P.cwiseAbs().maxCoeff())) break;
+  double A[kS][kS], B[kS];
+  for (int i = 0; i < kS; ++i) {
+    for (int j = 0; j < kS; ++j) A[i][j] = theta[j][i];
+    B[i] = theta[kS][i];
   }
-  if (!K.allFinite()) return;
-  for (int j = 0; j < kS; ++j) model_.gains[j] = K(0, j);
+  // the discrete Riccati equation by iteration, Q = I, R = r
+  double P[kS][kS] = {}, K[kS] = {};
+  for (int i = 0; i < kS; ++i) P[i][i] = 1.0;
+  for (int it = 0; it < 2000; ++it) {
+    double PB[kS], PA[kS][kS];
+    for (int i = 0; i < kS; ++i) {
+      PB[i] = 0.0;
+      for (int k = 0; k < kS; ++k) PB[i] += P[i][k] * B[k];
+      for (int j = 0; j < kS; ++j) {
+        PA[i][j] = 0.0;
+        for (int k = 0; k < kS; ++k) PA[i][j] += P[i][k] * A[k][j];
+      }
+    }
+    double denom = params_.r;
+    for (int i = 0; i < kS; ++i) denom += B[i] * PB[i];
+    // K = B^T P A / (r + B^T P B), P symmetric
+    for (int j = 0; j < kS; ++j) {
+      double sum = 0.0;
+      for (int i = 0; i < kS; ++i) sum += PB[i] * A[i][j];
+      K[j] = sum / denom;
+    }
+    // next = I + A^T P A - (A^T P B) K
+    double next[kS][kS], change = 0.0, size = 0.0;
+    for (int i = 0; i < kS; ++i) {
+      double atpb = 0.0;
+      for (int k = 0; k < kS; ++k) atpb += A[k][i] * PB[k];
+      for (int j = 0; j < kS; ++j) {
+        double atpa = 0.0;
+        for (int k = 0; k < kS; ++k) atpa += A[k][i] * PA[k][j];
+        next[i][j] = (i == j ? 1.0 : 0.0) + atpa - atpb * K[j];
+      }
+    }
+    bool finite = true;
+    for (int i = 0; i < kS; ++i) {
+      for (int j = 0; j < kS; ++j) {
+        const double sym = 0.5 * (next[i][j] + next[j][i]);
+        change = std::max(change, std::abs(sym - P[i][j]));
+        finite = finite && std::isfinite(sym);
+        size = std::max(size, std::abs(sym));
+      }
+    }
+    if (!finite) return;  // no stabilising feedback of this fit: keep the gains
+    for (int i = 0; i < kS; ++i) {
+      for (int j = 0; j < kS; ++j) P[i][j] = 0.5 * (next[i][j] + next[j][i]);
+    }
+    if (change <= 1e-10 * (1.0 + size)) break;
+  }
+  for (int j = 0; j < kS; ++j) {
+    if (!std::isfinite(K[j])) return;
+  }
+  for (int j = 0; j < kS; ++j) model_.gains[j] = K[j];
   model_.fitted = true;
 }
 
