@@ -41,59 +41,38 @@ class ActorCriticLearner final : public Learner {
   ActorCritic ac_;
 };
 
-class LinearLearner final : public Learner {
+// a learner of feedback gains, the linear search's or the model-based one's, as Learner
+template <class Core, LearnerKind Kind, auto Field>
+class FeedbackLearner final : public Learner {
  public:
-  LinearLearner(const LearnerSettings& s, LinearPolicy p)
-      : search_(s.linear, s.actor_critic.mu, s.actor_critic.u_max_m, s.actor_critic.u_bias_m, p) {}
-  LearnerKind kind() const override { return LearnerKind::kLinear; }
-  void begin_trial() override { search_.begin_trial(); }
+  template <class Params, class Model>
+  FeedbackLearner(const Params& p, const LearnerSettings& s, Model m)
+      : core_(p, s.actor_critic.mu, s.actor_critic.u_max_m, s.actor_critic.u_bias_m, m) {}
+  LearnerKind kind() const override { return Kind; }
+  void begin_trial() override { core_.begin_trial(); }
   Decision decide(const State& s, double /*reward*/, core::Rng& rng) override {
     Decision d;
-    d.u_m = search_.decide(s, rng);
-    d.sigma = search_.policy().settled ? 0.0 : search_.sigma();
+    d.u_m = core_.decide(s, rng);
+    d.sigma = core_.exploration();
     return d;
   }
-  void end_failure(double /*reward*/, const State& /*failing_state*/) override { search_.end_trial(false); }
-  void end_time_limit() override { search_.end_trial(true); }
-  void end_void() override { search_.begin_trial(); }
+  void end_failure(double /*reward*/, const State& failing_state) override { core_.end_failure(failing_state); }
+  void end_time_limit() override { core_.end_time_limit(); }
+  void end_void() override { core_.end_void(); }
   LearnedModel snapshot() const override {
     LearnedModel m;
-    m.kind = LearnerKind::kLinear;
-    m.linear = search_.policy();
+    m.kind = Kind;
+    m.*Field = core_.model();
     return m;
   }
   int units() const override { return 0; }
 
  private:
-  LinearSearch search_;
+  Core core_;
 };
 
-class LqrLearner final : public Learner {
- public:
-  LqrLearner(const LearnerSettings& s, LqrModel m)
-      : lqr_(s.lqr, s.actor_critic.mu, s.actor_critic.u_max_m, s.actor_critic.u_bias_m, m) {}
-  LearnerKind kind() const override { return LearnerKind::kLqr; }
-  void begin_trial() override { lqr_.begin_trial(); }
-  Decision decide(const State& s, double /*reward*/, core::Rng& rng) override {
-    Decision d;
-    d.u_m = lqr_.decide(s, rng);
-    d.sigma = lqr_.exploration();
-    return d;
-  }
-  void end_failure(double /*reward*/, const State& failing_state) override { lqr_.end_failure(failing_state); }
-  void end_time_limit() override { lqr_.end_time_limit(); }
-  void end_void() override { lqr_.end_void(); }
-  LearnedModel snapshot() const override {
-    LearnedModel m;
-    m.kind = LearnerKind::kLqr;
-    m.lqr = lqr_.model();
-    return m;
-  }
-  int units() const override { return 0; }
-
- private:
-  ModelLqr lqr_;
-};
+using LinearLearner = FeedbackLearner<LinearSearch, LearnerKind::kLinear, &LearnedModel::linear>;
+using LqrLearner = FeedbackLearner<ModelLqr, LearnerKind::kLqr, &LearnedModel::lqr>;
 
 // another run's gains on a new task: settled ones tried as they are first; their record was
 // on the other task
@@ -131,10 +110,11 @@ std::unique_ptr<Learner> make_learner(const LearnerSettings& settings, std::opti
       return std::make_unique<ActorCriticLearner>(settings.actor_critic, initial ? std::move(initial->actor_critic) : Model{});
     case LearnerKind::kLinear:
       // a model carried over runs as it is first: the search starts again from its gains
-      return std::make_unique<LinearLearner>(settings, initial ? carried_over(initial->linear) : LinearPolicy{});
+      return std::make_unique<LinearLearner>(settings.linear, settings,
+                                             initial ? carried_over(initial->linear) : LinearPolicy{});
     case LearnerKind::kLqr:
       // the other task's transitions stay in the fit; its settled gains run as they are first
-      return std::make_unique<LqrLearner>(settings, initial ? initial->lqr : LqrModel{});
+      return std::make_unique<LqrLearner>(settings.lqr, settings, initial ? initial->lqr : LqrModel{});
   }
   VRL_CHECK(false && "every learner is built above");
   return nullptr;

@@ -51,13 +51,21 @@ class LinearSearch {
   void begin_trial();
   /// The move for s under this trial's gains (drawn from `rng` at the trial's first decision).
   double decide(const State& s, core::Rng& rng);
-  /// Ends the trial, `time_limit` when it reached the time limit: keeps or drops its gains.
-  void end_trial(bool time_limit);
+  /// Ends the trial, which failed or reached the time limit: keeps or drops its gains. The
+  /// failing state is not used (the same calls as ModelLqr's).
+  void end_failure(const State& /*failing_state*/) { end_trial(false); }
+  void end_time_limit() { end_trial(true); }
+  /// A void trial: its gains are neither kept nor dropped.
+  void end_void() { begin_trial(); }
 
-  const LinearPolicy& policy() const { return policy_; }
+  const LinearPolicy& model() const { return policy_; }
   double sigma() const { return policy_.sigma; }
+  /// The perturbation of the trial's gains (0 once they settled).
+  double exploration() const { return policy_.settled ? 0.0 : policy_.sigma; }
 
  private:
+  void end_trial(bool time_limit);
+
   LinearParams params_;
   State mu_;
   double u_max_m_, u_bias_m_;

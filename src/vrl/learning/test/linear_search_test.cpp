@@ -28,7 +28,11 @@ std::vector<double> trial(LinearSearch& l, core::Rng& rng, int n, bool time_limi
   std::vector<double> u;
   l.begin_trial();
   for (int i = 0; i < n; ++i) u.push_back(l.decide(s, rng));
-  l.end_trial(time_limit);
+  if (time_limit) {
+    l.end_time_limit();
+  } else {
+    l.end_failure(s);
+  }
   return u;
 }
 
@@ -51,26 +55,26 @@ TEST(LinearSearch, KeepsGainsThatHoldAsLongAndSettlesOnASuccess) {
   EXPECT_DOUBLE_EQ(l.sigma(), params.sigma0);
   // the first trial's gains are kept whatever it held
   trial(l, rng, 10, false);
-  const auto first = l.policy().gains;
-  EXPECT_EQ(l.policy().best_steps, 10);
+  const auto first = l.model().gains;
+  EXPECT_EQ(l.model().best_steps, 10);
   EXPECT_NE(first, State{});
   EXPECT_DOUBLE_EQ(l.sigma(), params.sigma0 * params.grow);
   // a shorter trial drops its gains and shrinks sigma
   trial(l, rng, 5, false);
-  EXPECT_EQ(l.policy().gains, first);
+  EXPECT_EQ(l.model().gains, first);
   EXPECT_DOUBLE_EQ(l.sigma(), params.sigma0 * params.grow * params.shrink);
   // a trial to the time limit keeps its gains and settles: the next trial runs them unperturbed
   trial(l, rng, 3, true);
-  EXPECT_TRUE(l.policy().settled);
-  const auto kept = l.policy();
+  EXPECT_TRUE(l.model().settled);
+  const auto kept = l.model();
   const auto moves = trial(l, rng, 4, true);
-  EXPECT_EQ(l.policy().gains, kept.gains);
+  EXPECT_EQ(l.model().gains, kept.gains);
   for (const double u : moves) EXPECT_DOUBLE_EQ(u, linear_action(kept, kMu, 0.02, 0.0, {0.01, 0, 0, 0}));
   // a failure of the settled gains starts the search again from them
   trial(l, rng, 8, false);
-  EXPECT_FALSE(l.policy().settled);
-  EXPECT_EQ(l.policy().best_steps, 8);
-  EXPECT_EQ(l.policy().gains, kept.gains);
+  EXPECT_FALSE(l.model().settled);
+  EXPECT_EQ(l.model().best_steps, 8);
+  EXPECT_EQ(l.model().gains, kept.gains);
 }
 
 TEST(LinearSearch, SigmaStaysWithinItsBounds) {
@@ -94,14 +98,14 @@ TEST(LinearSearch, ALuckyTrialIsForgottenTrialByTrial) {
   core::Rng rng(5);
   trial(l, rng, 100, false);
   trial(l, rng, 10, false);
-  EXPECT_EQ(l.policy().best_steps, 50);
+  EXPECT_EQ(l.model().best_steps, 50);
   trial(l, rng, 10, false);
-  EXPECT_EQ(l.policy().best_steps, 25);
-  const auto before = l.policy().gains;
+  EXPECT_EQ(l.model().best_steps, 25);
+  const auto before = l.model().gains;
   trial(l, rng, 20, false);
   trial(l, rng, 20, false);  // 20 >= floor(25 / 2): kept
-  EXPECT_NE(l.policy().gains, before);
-  EXPECT_EQ(l.policy().best_steps, 20);
+  EXPECT_NE(l.model().gains, before);
+  EXPECT_EQ(l.model().best_steps, 20);
 }
 
 TEST(LinearSearch, TheSameSeedGivesTheSameSearch) {
@@ -109,7 +113,7 @@ TEST(LinearSearch, TheSameSeedGivesTheSameSearch) {
     LinearSearch l({}, kMu, 0.02, 0.0, {});
     core::Rng rng(seed);
     for (int i = 0; i < 10; ++i) trial(l, rng, 1 + (i * 7) % 5, false);
-    return l.policy().gains;
+    return l.model().gains;
   };
   EXPECT_EQ(run(3), run(3));
   EXPECT_NE(run(3), run(4));
