@@ -17,13 +17,27 @@
 
 namespace vrl::core {
 
-/// e^x, the same bits in every build: baseline x86-64, x86-64-v3 or AVX-512, vectorised or not.
-/// Cody-Waite reduction x = n ln2 + r with |r| <= ln2/2, then a degree-13 Taylor polynomial in
-/// Horner form (truncation below 0.01 ulp; measured error within 2 ulp of std::exp). Every
-/// operation is a plain IEEE add or multiply, so the build must not contract them into FMAs
-/// (vrl builds with -ffp-contract=off). Results below 2^-1022 (x < -708.39) flush to +0 and
-/// results above DBL_MAX are +inf; a NaN stays NaN. Branch-free, so loops over it vectorise.
-inline double portable_exp(double x) {
+/// c ? a : b by a bit mask instead of a branch, so that loops over it vectorise at any -O level
+/// and -ftrapping-math (GCC does not if-convert a floating-point select there).
+inline double portable_select(bool c, double a, double b) {
+  const std::uint64_t m = -static_cast<std::uint64_t>(c);
+  return std::bit_cast<double>((std::bit_cast<std::uint64_t>(a) & m) | (std::bit_cast<std::uint64_t>(b) & ~m));
+}
+
+/// The most values portable_exp_block takes at once.
+inline constexpr int kExpBlock = 64;
+
+/// y[j] = e^(x[j] - shift) for j < n <= kExpBlock, the same bits in every build (baseline x86-64,
+/// x86-64-v3 or AVX-512, vectorised or not) and for every n; y may be x. Cody-Waite reduction
+/// x = n ln2 + r with |r| <= ln2/2, then a degree-13 Taylor polynomial in Horner form (truncation
+/// below 0.01 ulp; measured error within 2 ulp of std::exp). Every operation is a plain IEEE add
+/// or multiply, so the build must not contract them into FMAs (vrl builds with -ffp-contract=off).
+/// Results below 2^-1022 (x < -708.39) flush to +0 and results above DBL_MAX are +inf; a NaN
+/// stays NaN. Each stage runs over the whole block before the next, so the Horner steps of
+/// different values are independent work a CPU can overlap, where one value's thirteen dependent
+/// steps would leave it waiting on each.
+// always inlined: each caller's clone (VRL_MULTIVERSION) then vectorises it for its own ISA
+[[gnu::always_inline]] inline void portable_exp_block(const double* x, double shift, double* y, int n) {
   constexpr double kLog2e = 1.4426950408889634;
   // ln 2 split so that n * kLn2Hi is exact for |n| < 2^11
   constexpr double kLn2Hi = 6.93147180369123816490e-01;
@@ -32,38 +46,50 @@ inline double portable_exp(double x) {
   constexpr double kShift = 0x1.8p52;
   constexpr double kUnderflow = -708.39;  // e^x < 2^-1022 below this
   constexpr double kOverflow = 709.78;    // e^x > DBL_MAX above this
+  // 1/k! for k = 13 .. 2, then 1 and 1
+  constexpr double kCoef[14] = {1.6059043836821613e-10, 2.08767569878681e-09,   2.505210838544172e-08,
+                                2.755731922398589e-07,  2.7557319223985893e-06, 2.48015873015873e-05,
+                                0.0001984126984126984,  0.001388888888888889,   0.008333333333333333,
+                                0.041666666666666664,   0.16666666666666666,    0.5,
+                                1.0,                    1.0};
+  alignas(64) double v[kExpBlock], kd[kExpBlock], r[kExpBlock], p[kExpBlock];
+  for (int j = 0; j < n; ++j) {
+    v[j] = x[j] - shift;
+    double xc = portable_select(v[j] < kUnderflow, kUnderflow, v[j]);
+    xc = portable_select(xc > kOverflow, kOverflow, xc);
+    kd[j] = xc * kLog2e + kShift;
+    const double k = kd[j] - kShift;
+    r[j] = (xc - k * kLn2Hi) - k * kLn2Lo;
+    p[j] = kCoef[0];
+  }
+  for (int i = 1; i < 14; ++i) {
+    for (int j = 0; j < n; ++j) p[j] = p[j] * r[j] + kCoef[i];
+  }
+  for (int j = 0; j < n; ++j) {
+    // 2^k from the integer in kd's low bits, k in [-1022, 1024] after the clamp, as two factors
+    // 2^k1 * 2^k2 with k1, k2 in [-511, 512] (the first product is exact). Only 64-bit adds and
+    // logical shifts, which every x86-64 vector unit has, so the loop vectorises at baseline ISA.
+    const std::uint64_t m = (std::bit_cast<std::uint64_t>(kd[j]) & 0xFFFFFFFFFFFFFull) - 0x8000000000000ull + 1024u;
+    const std::uint64_t h = m >> 1;
+    const double s1 = std::bit_cast<double>((h - 512u + 1023u) << 52);
+    const double s2 = std::bit_cast<double>((m - h - 512u + 1023u) << 52);
+    double e = (p[j] * s1) * s2;
+    e = portable_select(v[j] < kUnderflow, 0.0, e);
+    e = portable_select(v[j] > kOverflow, std::numeric_limits<double>::infinity(), e);
+    y[j] = portable_select(v[j] != v[j], v[j], e);
+  }
+}
 
-  double xc = x < kUnderflow ? kUnderflow : x;
-  xc = xc > kOverflow ? kOverflow : xc;
-  const double kd = xc * kLog2e + kShift;
-  const double n = kd - kShift;
-  const double r = (xc - n * kLn2Hi) - n * kLn2Lo;
-  // 1/k! for k = 13 .. 2
-  double p = 1.6059043836821613e-10;
-  p = p * r + 2.08767569878681e-09;
-  p = p * r + 2.505210838544172e-08;
-  p = p * r + 2.755731922398589e-07;
-  p = p * r + 2.7557319223985893e-06;
-  p = p * r + 2.48015873015873e-05;
-  p = p * r + 0.0001984126984126984;
-  p = p * r + 0.001388888888888889;
-  p = p * r + 0.008333333333333333;
-  p = p * r + 0.041666666666666664;
-  p = p * r + 0.16666666666666666;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  // 2^n from the integer in kd's low bits, n in [-1022, 1024] after the clamp, as two factors
-  // 2^n1 * 2^n2 with n1, n2 in [-511, 512] (the first product is exact). Only 64-bit adds and
-  // logical shifts, which every x86-64 vector unit has, so the loop vectorises at baseline ISA.
-  const std::uint64_t m = (std::bit_cast<std::uint64_t>(kd) & 0xFFFFFFFFFFFFFull) - 0x8000000000000ull + 1024u;
-  const std::uint64_t h = m >> 1;
-  const double s1 = std::bit_cast<double>((h - 512u + 1023u) << 52);
-  const double s2 = std::bit_cast<double>((m - h - 512u + 1023u) << 52);
-  double y = (p * s1) * s2;
-  y = x < kUnderflow ? 0.0 : y;
-  y = x > kOverflow ? std::numeric_limits<double>::infinity() : y;
-  return x != x ? x : y;
+/// y[k] = e^(x[k] - shift) for k < n, block by block; y may be x.
+[[gnu::always_inline]] inline void portable_exp_n(const double* x, double shift, double* y, int n) {
+  for (int k = 0; k < n; k += kExpBlock) portable_exp_block(x + k, shift, y + k, n - k < kExpBlock ? n - k : kExpBlock);
+}
+
+/// e^x, the same bits in every build; see portable_exp_block.
+inline double portable_exp(double x) {
+  double y;
+  portable_exp_block(&x, 0.0, &y, 1);
+  return y;
 }
 
 /// sin, cos, tan's inverses, log and tanh with the same bits on every CPU. glibc chooses its

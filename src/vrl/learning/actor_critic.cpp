@@ -129,16 +129,18 @@ ActorCritic::ActorCritic(const LearnerParams& params, Model model)
 }
 
 void ActorCritic::begin_trial() {
-  std::fill(e_c_.begin(), e_c_.end(), 0.0);
-  std::fill(e_a_.begin(), e_a_.end(), 0.0);
+  // the units beyond size() hold zero traces already: try_add_unit zeroes a unit's on adding it
+  std::fill_n(e_c_.begin(), model_.size(), 0.0);
+  std::fill_n(e_a_.begin(), model_.size(), 0.0);
   has_prev_ = false;
   noise_prev_ = 0.0;
 }
 
 namespace {
 // eqs. (7), (10): a unit that dominates the state has its trace replaced
+// (a select by mask, which vectorises where GCC would branch on the comparison)
 inline double trace_rule(double trace, double b, double scale, double threshold, double lambda) {
-  return b >= threshold ? scale : lambda * trace + scale * b;
+  return core::portable_select(b >= threshold, scale, lambda * trace + scale * b);
 }
 }  // namespace
 

@@ -50,7 +50,7 @@ VRL_MULTIVERSION GaussianBasis::Eval evaluate_units(const double* c0, const doub
   double top = lane[0];
   for (int j = 1; j < 8; ++j) top = lane[j] > top ? lane[j] : top;
   VRL_CHECK(std::isfinite(top));
-  for (int k = 0; k < K; ++k) b[k] = core::portable_exp(b[k] - top);
+  core::portable_exp_n(b, top, b, K);
   const double sum = core::portable_sum(b, K);  // >= 1: the largest term is exp(0)
   const double inv = 1.0 / sum;
   for (int k = 0; k < K; ++k) b[k] *= inv;

@@ -48,6 +48,47 @@ TEST(PortableExp, ExactWhereExpIsExactAndEdgesAreIeee) {
   EXPECT_LE(ulps(portable_exp(1.0), std::exp(1.0)), 1.0);
 }
 
+// The hash was taken from the one-value-at-a-time exp that the learner's files were made with
+// (before the block form, baseline and x86-64-v3 builds alike).
+TEST(PortableExp, TheSameBitsAsTheScalarFormTheRunsWereMadeWith) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the result bits
+  for (int i = 0; i <= 65536; ++i) {
+    const std::uint64_t b = std::bit_cast<std::uint64_t>(portable_exp(-750.0 + 1500.0 * i / 65536.0));
+    for (int k = 0; k < 8; ++k) h = (h ^ ((b >> (8 * k)) & 0xFF)) * 1099511628211ull;
+  }
+  EXPECT_EQ(h, 0x5b02700caaea27b5ull);
+}
+
+TEST(PortableExp, ABlockGivesEveryValueTheBitsOfOneCall) {
+  Rng rng(3);
+  constexpr double kShift = 0.75;
+  const double inf = std::numeric_limits<double>::infinity();
+  // a length that is no multiple of the block, edge values among ordinary ones
+  std::vector<double> x(3 * kExpBlock + 5);
+  for (double& v : x) v = -60.0 * rng.uniform();
+  const double edges[] = {-inf, inf, std::numeric_limits<double>::quiet_NaN(), -0.0, 0.0, -708.39 + kShift,
+                          709.78 + kShift, -1000.0, 1000.0, 1e-300};
+  for (std::size_t i = 0; i < std::size(edges); ++i) x[7 * i + 3] = edges[i];
+  std::vector<double> y(x.size());
+  portable_exp_n(x.data(), kShift, y.data(), static_cast<int>(x.size()));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double one = portable_exp(x[i] - kShift);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(y[i]), std::bit_cast<std::uint64_t>(one)) << "x = " << x[i];
+  }
+  // in place, as the basis calls it
+  portable_exp_n(x.data(), kShift, x.data(), static_cast<int>(x.size()));
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(x[i]), std::bit_cast<std::uint64_t>(y[i])) << "index " << i;
+  }
+}
+
+TEST(PortableSelect, PicksBitForBit) {
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(portable_select(true, -0.0, 0.0)), std::bit_cast<std::uint64_t>(-0.0));
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(portable_select(false, -0.0, 0.0)), std::bit_cast<std::uint64_t>(0.0));
+  EXPECT_TRUE(std::isnan(portable_select(true, std::numeric_limits<double>::quiet_NaN(), 1.0)));
+  EXPECT_EQ(portable_select(false, std::numeric_limits<double>::quiet_NaN(), 1.0), 1.0);
+}
+
 // ulps between two finite doubles of either sign, measured at the larger magnitude
 double ulps_signed(double a, double b) {
   if (a == b) return 0.0;
