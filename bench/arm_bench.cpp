@@ -4,6 +4,8 @@
 //   BM_MjStep/arm|arm_pole        bare mj_step on the bundled model, no vrl code
 //   BM_ArmWorld/arm|arm_pole      command_hand + ArmWorld::step per physics step (servo, IK,
 //                                 gravity compensation, the readings' kinematics)
+//   BM_ArmOverMjStep/arm|arm_pole BM_ArmWorld's period over bare mj_step of the model as the
+//                                 world runs it, timed in alternation (ratio; goal <= 1.3)
 //   BM_HapticDevice               SimHapticDevice::sample + latest per physics step
 //   BM_VirtualSpace               the virtual estimators: on_reading per reading, measure + eq. (1)
 //   BM_Tracker                    SimTracker::sample + poll per physics step
@@ -16,6 +18,7 @@
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -33,6 +36,7 @@
 #include "vrl/experiment/learn.h"
 #include "vrl/learning/actor_critic.h"
 #include "vrl/physics/arm_world.h"
+#include "vrl/physics/arm_world_mujoco.h"
 
 namespace {
 
@@ -123,6 +127,56 @@ void BM_ArmWorld(benchmark::State& st, bool with_pole) {
 }
 BENCHMARK_CAPTURE(BM_ArmWorld, arm, false);
 BENCHMARK_CAPTURE(BM_ArmWorld, arm_pole, true);
+
+// issue 26's goal, as one ratio measured in one run: a control period of ArmWorld (as
+// BM_ArmWorld) over bare mj_step on the same model as the world runs it (its parameters
+// applied, physics::copy_mujoco_model), the two timed in alternation, 25 periods each, so
+// that the machine's load falls on both alike. goal: ratio <= 1.3
+void BM_ArmOverMjStep(benchmark::State& st, bool with_pole) {
+  using Clock = std::chrono::steady_clock;
+  const auto& c = config();
+  physics::ArmWorld w(envs::arm_params(c.hardware, c.timing, with_pole));
+  w.reset(0.0, 0.01);
+  mjModel* m = physics::copy_mujoco_model(w);
+  mjData* d = mj_makeData(m);
+  mj_forward(m, d);
+  std::vector<mjtNum> q0(d->qpos, d->qpos + m->nq);
+  const double h = c.timing.physics_dt_s;
+  const int n = physics_per_control();
+  constexpr int kPeriods = 25;
+  double arm_s = 0.0, mj_s = 0.0, sink = 0.0;
+  for (auto _ : st) {
+    const auto t0 = Clock::now();
+    for (int p = 0; p < kPeriods; ++p) {
+      const double t = w.time_s();
+      w.command_hand(0.04 * std::sin(2.0 * t), 0.08 * std::cos(2.0 * t), 0.0);
+      for (int k = 0; k < n; ++k) {
+        w.step(h);
+        sink += w.hand_x_m() + w.hand_z_m();
+        if (with_pole) sink += w.marker_position(physics::Marker::kPoleTip)[0];
+      }
+    }
+    const auto t1 = Clock::now();
+    for (int p = 0; p < kPeriods * n; ++p) mj_step(m, d);
+    const auto t2 = Clock::now();
+    arm_s += std::chrono::duration<double>(t1 - t0).count();
+    mj_s += std::chrono::duration<double>(t2 - t1).count();
+    // both start over from their first state: the pole falls within a second or two
+    w.reset(0.0, 0.01);
+    mju_copy(d->qpos, q0.data(), m->nq);
+    mju_zero(d->qvel, m->nv);
+    mj_forward(m, d);
+  }
+  benchmark::DoNotOptimize(sink);
+  const double periods = static_cast<double>(st.iterations()) * kPeriods;
+  st.counters["arm_us"] = arm_s / periods * 1e6;
+  st.counters["mj_step_us"] = mj_s / periods * 1e6;
+  st.counters["ratio"] = arm_s / mj_s;
+  mj_deleteData(d);
+  mj_deleteModel(m);
+}
+BENCHMARK_CAPTURE(BM_ArmOverMjStep, arm, false);
+BENCHMARK_CAPTURE(BM_ArmOverMjStep, arm_pole, true);
 
 double hand_truth(double t) { return 0.04 * std::sin(2.0 * t); }
 

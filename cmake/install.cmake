@@ -27,7 +27,7 @@ else()
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   foreach(_dir core learning tasks physics robot devices safety envs experiment)
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/vrl/${_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vrl/${_dir}
-            FILES_MATCHING PATTERN "*.h" PATTERN "test" EXCLUDE)
+            FILES_MATCHING PATTERN "*.h" PATTERN "test" EXCLUDE PATTERN "*_mujoco.h" EXCLUDE)
   endforeach()
   install(FILES ${PROJECT_SOURCE_DIR}/src/vrl/plugin/hardware_plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vrl/plugin)
 

@@ -1,6 +1,7 @@
 #pragma once
 // Arithmetic whose result does not depend on the instruction set the build targets.
 
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <limits>
@@ -104,6 +105,13 @@ double portable_atan2(double y, double x);
 double portable_acos(double x);
 double portable_log(double x);
 double portable_tanh(double x);
+
+/// Two sines, two cosines or two atan2s in one call, the bits of two portable_sin,
+/// portable_cos or portable_atan2 calls at about the cost of one (SSE2 lanes of SLEEF's
+/// consistent variants on x86-64; two scalar calls elsewhere).
+std::array<double, 2> portable_sin2(double a, double b);
+std::array<double, 2> portable_cos2(double a, double b);
+std::array<double, 2> portable_atan2_2(double y0, double x0, double y1, double x1);
 
 /// Sum of n doubles in a fixed order that no compiler flag or vector width changes: eight
 /// running partial sums over the index modulo 8, added pairwise at the end.

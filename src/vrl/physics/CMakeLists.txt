@@ -1,4 +1,5 @@
-# MuJoCo stays private: only arm_world.cpp includes it; the public header is MuJoCo-free.
+# MuJoCo stays private: only arm_world.cpp includes it; the public header is MuJoCo-free
+# (arm_world_mujoco.h, for benchmarks, is not installed).
 # Debian's mujoco target lists /usr/include/libqhull_r/, which may be absent; CMake rejects
 # missing interface include paths, so keep only those that exist.
 get_target_property(_vrl_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)

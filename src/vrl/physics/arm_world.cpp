@@ -1,4 +1,5 @@
 #include "vrl/physics/arm_world.h"
+#include "vrl/physics/arm_world_mujoco.h"
 
 #include <mujoco/mujoco.h>
 
@@ -56,7 +57,9 @@ struct Planar {
   };
 
   static Trig trig(double q1, double q2) {
-    return {core::portable_cos(q1), core::portable_sin(q1), core::portable_cos(q1 + q2), core::portable_sin(q1 + q2)};
+    const auto c = core::portable_cos2(q1, q1 + q2);
+    const auto s = core::portable_sin2(q1, q1 + q2);
+    return {c[0], s[0], c[1], s[1]};
   }
 
   Jac jac(const Trig& t) const {
@@ -76,7 +79,8 @@ struct Planar {
     const double c2 = (dx * dx + dz * dz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
     if (!(c2 >= -1.0 && c2 <= 1.0)) return false;
     q2 = core::portable_acos(c2);
-    const double a1 = core::portable_atan2(dz, dx) + core::portable_atan2(l2 * core::portable_sin(q2), l1 + l2 * core::portable_cos(q2));
+    const auto a = core::portable_atan2_2(dz, dx, l2 * core::portable_sin(q2), l1 + l2 * core::portable_cos(q2));
+    const double a1 = a[0] + a[1];
     q1 = 0.5 * kPi - a1;
     return true;
   }
@@ -190,6 +194,7 @@ struct ArmWorld::Impl {
   std::unique_ptr<mjModel, ModelDeleter> m;
   std::unique_ptr<mjData, DataDeleter> d;
   int nv = 0;
+  int ngeom_loaded = 0;  // the model's geoms before inert ones were hidden (ngeom = 0)
 
   // indices into qpos (qadr) and qvel (dof) of shoulder, elbow, wrist
   std::array<int, 3> qadr{};
@@ -369,6 +374,7 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
   // their inertia, skips that work and changes no result (trials.csv, model.vrlm, trace.csv
   // byte-identical). d's geom arrays keep their size and go unused. The last write into the
   // model: after loading it stays constant (it is also copied above, which needs it whole).
+  ngeom_loaded = m->ngeom;
   if (geoms_are_inert(*m)) m->ngeom = 0;
 
   delay_steps =
@@ -644,5 +650,18 @@ std::array<double, 3> ArmWorld::marker_position(Marker marker) const {
 double ArmWorld::hand_x_min_m() const { return impl_->x_min; }
 double ArmWorld::hand_x_max_m() const { return impl_->x_max; }
 double ArmWorld::gravity_m_s2() const { return -impl_->m->opt.gravity[2]; }
+
+mjModel* copy_mujoco_model(const ArmWorld& world) {
+  // mj_copyModel lays the copy out by the sizes, so it needs the model whole: show the hidden
+  // geoms for the copy, then hide them in both again
+  mjModel& m = *world.impl_->m;
+  const int hidden = m.ngeom;
+  m.ngeom = world.impl_->ngeom_loaded;
+  mjModel* copy = mj_copyModel(nullptr, &m);
+  m.ngeom = hidden;
+  VRL_CHECK(copy != nullptr);
+  copy->ngeom = hidden;
+  return copy;
+}
 
 }  // namespace vrl::physics

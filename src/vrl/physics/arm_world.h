@@ -8,6 +8,8 @@
 #include <memory>
 #include <string>
 
+struct mjModel_;
+
 namespace vrl::physics {
 
 /// Hinge damping (N m s) that reproduces the velocity decay alpha1 per step of eq. (1):
@@ -133,6 +135,8 @@ class ArmWorld {
   double gravity_m_s2() const;
 
  private:
+  // a copy of the model for benchmarks (arm_world_mujoco.h)
+  friend ::mjModel_* copy_mujoco_model(const ArmWorld& world);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

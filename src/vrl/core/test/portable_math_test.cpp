@@ -157,6 +157,34 @@ TEST(PortableLibm, KnownValuesAndC99Edges) {
 // inputs, taken on the machine that chose these functions (AMD EPYC, AVX-512), is checked on
 // whichever CPU runs the suite. A change of SLEEF's version that changed its results would
 // change every run file too, and must show here first.
+TEST(PortableLibm, PairsGiveTheBitsOfTwoCalls) {
+  Rng rng(5);
+  const auto bits = [](double v) { return std::bit_cast<std::uint64_t>(v); };
+  int checked = 0;
+  for (int i = 0; i < 200000; ++i) {
+    // the servo's joint angles lie within a few radians; some calls take tiny and huge ones
+    const double scale = i % 100 == 0 ? 1e6 : (i % 100 == 1 ? 1e-9 : 7.0);
+    const double a = scale * (2.0 * rng.uniform() - 1.0), b = scale * (2.0 * rng.uniform() - 1.0);
+    const auto s = portable_sin2(a, b);
+    const auto c = portable_cos2(a, b);
+    const auto t = portable_atan2_2(a, b, b, a);
+    ASSERT_EQ(bits(s[0]), bits(portable_sin(a))) << a;
+    ASSERT_EQ(bits(s[1]), bits(portable_sin(b))) << b;
+    ASSERT_EQ(bits(c[0]), bits(portable_cos(a))) << a;
+    ASSERT_EQ(bits(c[1]), bits(portable_cos(b))) << b;
+    ASSERT_EQ(bits(t[0]), bits(portable_atan2(a, b))) << a << ", " << b;
+    ASSERT_EQ(bits(t[1]), bits(portable_atan2(b, a))) << b << ", " << a;
+    ++checked;
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double v : {0.0, -0.0, inf, -inf, 1e300, -1e-310}) {
+    EXPECT_EQ(bits(portable_sin2(v, 1.0)[0]), bits(portable_sin(v))) << v;
+    EXPECT_EQ(bits(portable_cos2(1.0, v)[1]), bits(portable_cos(v))) << v;
+    EXPECT_EQ(bits(portable_atan2_2(v, -1.0, 1.0, v)[0]), bits(portable_atan2(v, -1.0))) << v;
+  }
+  EXPECT_EQ(checked, 200000);
+}
+
 TEST(PortableLibm, TheSameBitsAsOnTheReferenceMachine) {
   const auto hash = [](double (*f)(double), double lo, double hi) {
     std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the result bits
