@@ -97,8 +97,21 @@ void BM_MjStep(benchmark::State& st, bool with_pole) {
 BENCHMARK_CAPTURE(BM_MjStep, arm, false);
 BENCHMARK_CAPTURE(BM_MjStep, arm_pole, true);
 
-// the servo and the physics as an environment drives them: one set point per period, then
-// one ArmWorld::step per physics step, with the readings the sensors take
+// one control period as an environment drives the arm: one set point, then one
+// ArmWorld::step per physics step, with the readings the sensors take; returns their sum
+double arm_period(physics::ArmWorld& w, double h, int n, bool with_pole) {
+  // a slow 4 cm sine keeps the servo busy without leaving the workspace
+  const double t = w.time_s();
+  w.command_hand(0.04 * std::sin(2.0 * t), 0.08 * std::cos(2.0 * t), 0.0);
+  double sink = 0.0;
+  for (int k = 0; k < n; ++k) {
+    w.step(h);
+    sink += w.hand_x_m() + w.hand_z_m();
+    if (with_pole) sink += w.marker_position(physics::Marker::kPoleTip)[0];
+  }
+  return sink;
+}
+
 void BM_ArmWorld(benchmark::State& st, bool with_pole) {
   const auto& c = config();
   physics::ArmWorld w(envs::arm_params(c.hardware, c.timing, with_pole));
@@ -108,14 +121,7 @@ void BM_ArmWorld(benchmark::State& st, bool with_pole) {
   std::int64_t periods = 0;
   double sink = 0.0;
   for (auto _ : st) {
-    // a slow 4 cm sine keeps the servo busy without leaving the workspace
-    const double t = w.time_s();
-    w.command_hand(0.04 * std::sin(2.0 * t), 0.08 * std::cos(2.0 * t), 0.0);
-    for (int k = 0; k < n; ++k) {
-      w.step(h);
-      sink += w.hand_x_m() + w.hand_z_m();
-      if (with_pole) sink += w.marker_position(physics::Marker::kPoleTip)[0];
-    }
+    sink += arm_period(w, h, n, with_pole);
     if (++periods % 50 == 0 && with_pole) {
       st.PauseTiming();
       w.reset(0.0, 0.01);  // the pole falls within a second or two
@@ -147,15 +153,7 @@ void BM_ArmOverMjStep(benchmark::State& st, bool with_pole) {
   double arm_s = 0.0, mj_s = 0.0, sink = 0.0;
   for (auto _ : st) {
     const auto t0 = Clock::now();
-    for (int p = 0; p < kPeriods; ++p) {
-      const double t = w.time_s();
-      w.command_hand(0.04 * std::sin(2.0 * t), 0.08 * std::cos(2.0 * t), 0.0);
-      for (int k = 0; k < n; ++k) {
-        w.step(h);
-        sink += w.hand_x_m() + w.hand_z_m();
-        if (with_pole) sink += w.marker_position(physics::Marker::kPoleTip)[0];
-      }
-    }
+    for (int p = 0; p < kPeriods; ++p) sink += arm_period(w, h, n, with_pole);
     const auto t1 = Clock::now();
     for (int p = 0; p < kPeriods * n; ++p) mj_step(m, d);
     const auto t2 = Clock::now();

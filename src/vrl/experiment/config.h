@@ -188,6 +188,8 @@ void visit(V& v, C& c) {
   v("pole.rod_inertia_kgm2", hw.arm.pole.rod_inertia_kgm2, "kg m^2 about the centre of mass");
   v("pole.hinge_damping_Nms", hw.arm.pole.hinge_damping_Nms, "N m s");
   v("pole.hinge_friction_Nm", hw.arm.pole.hinge_friction_Nm, "N m");
+  v("pole.friction_model", hw.arm.pole.friction_model, "constraint (MuJoCo frictionloss) | torque (explicit, regularised)");
+  v("pole.friction_velocity_rad_s", hw.arm.pole.friction_velocity_rad_s, "rad/s, the torque model's linear zone");
   devices::visit(v, hw.device);
   devices::visit(v, hw.tracker);
   devices::visit(v, hw.hand_estimator);

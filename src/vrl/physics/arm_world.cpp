@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <string_view>
@@ -12,9 +13,10 @@
 
 #include <fmt/format.h>
 
+#include "vrl/core/check.h"
+#include "vrl/core/config.h"
 #include "vrl/core/data_dir.h"
 #include "vrl/core/portable_math.h"
-#include "vrl/core/check.h"
 #include "vrl/core/units.h"
 
 
@@ -122,6 +124,15 @@ struct Command {
 
 }  // namespace
 
+namespace {
+constexpr std::array<std::string_view, 2> kFrictionNames = {"constraint", "torque"};
+}  // namespace
+
+std::string_view to_string(FrictionModel f) { return kFrictionNames[static_cast<std::size_t>(f)]; }
+void from_string(std::string_view text, FrictionModel& out) {
+  core::parse_choice("pole.friction_model", text, kFrictionNames, out);
+}
+
 void validate(const ArmParams& p) {
   const auto finite = [](double v) { return std::isfinite(v); };
   require(p.timestep_s > 0.0 && finite(p.timestep_s), "timestep_s", "> 0", p.timestep_s);
@@ -172,6 +183,20 @@ void validate(const ArmParams& p) {
   require(q.rod_inertia_kgm2 <= 100.0, "pole.rod_inertia_kgm2", "in [0, 100]", q.rod_inertia_kgm2);
   require(q.hinge_damping_Nms <= 100.0, "pole.hinge_damping_Nms", "in [0, 100]", q.hinge_damping_Nms);
   require(q.hinge_friction_Nm <= 100.0, "pole.hinge_friction_Nm", "in [0, 100]", q.hinge_friction_Nm);
+  require(q.friction_velocity_rad_s > 0.0 && q.friction_velocity_rad_s <= 1.0, "pole.friction_velocity_rad_s",
+          "in (0, 1]", q.friction_velocity_rad_s);
+  if (q.friction_model == FrictionModel::kTorque) {
+    // the torque's slope F / v acts as an explicit damper, stable while (F / v) h / I < 2 with
+    // I the pole's inertia about the hinge; required below 1/2, a margin of four
+    const double inertia = q.mass_kg * q.length_m * q.length_m + q.rod_inertia_kgm2;
+    const double v_min = 2.0 * q.hinge_friction_Nm * p.timestep_s / inertia;
+    if (q.friction_velocity_rad_s < v_min) {
+      throw InputError(fmt::format(
+          "physics: pole.friction_velocity_rad_s must be >= 2 hinge_friction_Nm timestep_s / inertia = {} "
+          "with pole.friction_model = \"torque\" (got {}): a steeper friction torque is unstable in explicit steps",
+          v_min, q.friction_velocity_rad_s));
+    }
+  }
 
   if (p.model_path.empty()) throw InputError("physics: model_path is empty");
   std::error_code ec;
@@ -195,6 +220,9 @@ struct ArmWorld::Impl {
   std::unique_ptr<mjData, DataDeleter> d;
   int nv = 0;
   int ngeom_loaded = 0;  // the model's geoms before inert ones were hidden (ngeom = 0)
+  // the torque friction model's F and F / v (zero with the constraint model)
+  double friction_torque_Nm = 0.0;
+  double friction_slope = 0.0;
 
   // indices into qpos (qadr) and qvel (dof) of shoulder, elbow, wrist
   std::array<int, 3> qadr{};
@@ -339,7 +367,11 @@ ArmWorld::Impl::Impl(const ArmParams& params) : p(params) {
     }
     for (int k = 0; k < 4; ++k) m->body_iquat[4 * pole_body + k] = iquat[k];
     m->dof_damping[pole_dof] = p.pole.hinge_damping_Nms;
-    m->dof_frictionloss[pole_dof] = p.pole.hinge_friction_Nm;
+    m->dof_frictionloss[pole_dof] = p.pole.friction_model == FrictionModel::kConstraint ? p.pole.hinge_friction_Nm : 0.0;
+    if (p.pole.friction_model == FrictionModel::kTorque) {
+      friction_torque_Nm = p.pole.hinge_friction_Nm;
+      friction_slope = p.pole.hinge_friction_Nm / p.pole.friction_velocity_rad_s;
+    }
     m->dof_armature[pole_dof] = 0.0;
     // the frictionloss constraint is soft; keep its time constant short but resolvable
     m->dof_solref[mjNREF * pole_dof] = std::max(0.005, 2.0 * p.timestep_s);
@@ -552,6 +584,12 @@ void ArmWorld::Impl::apply_control() {
     double tau_i = grav[i];
     for (std::size_t k = 0; k < 3; ++k) tau_i += m0[3 * i + k] * acc[k];
     d->qfrc_applied[dof[i]] = tau_i;
+  }
+
+  // the hinge's regularised Coulomb friction, when it is a torque rather than MuJoCo's constraint
+  if (friction_torque_Nm > 0.0) {
+    const double w = d->qvel[pole_dof];
+    d->qfrc_applied[pole_dof] = -std::clamp(friction_slope * w, -friction_torque_Nm, friction_torque_Nm);
   }
 }
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 
 struct mjModel_;
 
@@ -39,6 +40,20 @@ struct ServoParams {
   double extrapolate_max_s = 0.02;
 };
 
+/// How the hinge's Coulomb friction is simulated.
+enum class FrictionModel {
+  /// MuJoCo's frictionloss: a constraint solved with the dynamics at every step (exact stick).
+  kConstraint,
+  /// An explicit torque -F clamp(omega / v, -1, 1) with v = friction_velocity_rad_s: a
+  /// regularised Coulomb law that creeps at |omega| < v instead of sticking, and leaves MuJoCo
+  /// no constraint to solve (a real control period about a quarter cheaper).
+  kTorque,
+};
+/// "constraint" or "torque", the setting pole.friction_model.
+std::string_view to_string(FrictionModel f);
+/// Parses pole.friction_model; throws core::InputError for an unknown name.
+void from_string(std::string_view text, FrictionModel& out);
+
 /// The pole hinged at the hand about y. Its reaction on the arm comes from the simulation.
 struct PoleParams {
   bool enabled = false;
@@ -49,8 +64,12 @@ struct PoleParams {
   double rod_inertia_kgm2 = 0.0;
   /// Viscous hinge damping; the default equals alpha1 = 0.01 per 0.02 s step of eq. (1).
   double hinge_damping_Nms = hinge_damping_for_alpha(0.2, 0.9, 0.01, 0.02);
-  /// Coulomb friction torque of the hinge (MuJoCo frictionloss).
+  /// Coulomb friction torque of the hinge.
   double hinge_friction_Nm = 0.0;
+  FrictionModel friction_model = FrictionModel::kConstraint;
+  /// The torque model's regularisation: below this hinge speed the friction torque is
+  /// proportional to the speed, in rad/s.
+  double friction_velocity_rad_s = 1e-3;
 };
 
 struct ArmParams {

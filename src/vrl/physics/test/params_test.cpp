@@ -66,6 +66,25 @@ TEST(Params, NamesTheBadField) {
   EXPECT_THAT(error_of(p), HasSubstr("physics: home_x_m must be in ["));
 }
 
+TEST(Params, TheFrictionTorqueMustBeStableInExplicitSteps) {
+  ArmParams p = arm_params(true);
+  p.pole.friction_model = FrictionModel::kTorque;
+  p.pole.hinge_friction_Nm = 10.0;
+  p.pole.friction_velocity_rad_s = 1e-3;
+  EXPECT_THAT(error_of(p), HasSubstr("physics: pole.friction_velocity_rad_s must be >= 2 hinge_friction_Nm "
+                                     "timestep_s / inertia = "));
+  EXPECT_THAT(error_of(p), HasSubstr("(got 0.001)"));
+  p.pole.friction_velocity_rad_s = 0.5;
+  EXPECT_NO_THROW(ArmWorld{p});
+  p.pole.friction_velocity_rad_s = 0.0;
+  EXPECT_EQ(error_of(p), "physics: pole.friction_velocity_rad_s must be in (0, 1] (got 0)");
+  FrictionModel f{};
+  EXPECT_THROW(from_string("coulomb", f), core::InputError);
+  from_string("torque", f);
+  EXPECT_EQ(f, FrictionModel::kTorque);
+  EXPECT_EQ(to_string(FrictionModel::kConstraint), "constraint");
+}
+
 TEST(Params, MissingOrBrokenModel) {
   ArmParams p = arm_params(false);
   p.model_path = "x.xml";

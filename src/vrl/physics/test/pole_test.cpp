@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "helpers.h"
@@ -127,10 +128,13 @@ TEST(Pole, DefaultDampingDecaysLikeAlpha1) {
   EXPECT_NEAR(ratio, ratio_pred, 0.02 * ratio_pred);
 }
 
-TEST(Pole, CoulombFrictionShrinksSwingLinearly) {
+class CoulombFriction : public ::testing::TestWithParam<FrictionModel> {};
+
+TEST_P(CoulombFriction, ShrinksTheSwingLinearly) {
   // a pendulum with friction torque F loses 2 F / (m g l) of amplitude every half swing
   ArmParams p = undamped_pole();
   p.pole.hinge_friction_Nm = 0.01;
+  p.pole.friction_model = GetParam();
   ArmWorld w(p);
   const double g = w.gravity_m_s2(), l = p.pole.length_m, m = p.pole.mass_kg;
   const double a0 = 0.1;
@@ -149,10 +153,41 @@ TEST(Pole, CoulombFrictionShrinksSwingLinearly) {
   ASSERT_EQ(extremes.size(), 4u);
   const double loss = (a0 - extremes[3]) / 4;
   const double loss_pred = 2 * p.pole.hinge_friction_Nm / (m * g * l);
-  std::printf("coulomb friction: amplitude loss per half swing %.5f rad (pred %.5f)\n", loss,
-              loss_pred);
+  std::printf("coulomb friction (%s): amplitude loss per half swing %.5f rad (pred %.5f)\n",
+              std::string(to_string(GetParam())).c_str(), loss, loss_pred);
   EXPECT_NEAR(loss, loss_pred, 0.1 * loss_pred);
 }
+
+TEST_P(CoulombFriction, HoldsAPoleWhoseWeightIsBelowTheFriction) {
+  // hanging at rest, turned a little off the vertical: gravity's torque m g l sin(a) is half the
+  // friction F, so the constraint holds the pole (up to its softness), and the regularised
+  // torque lets it creep towards the vertical at omega = v (m g l sin a) / F = v / 2
+  ArmParams p = undamped_pole();
+  p.pole.hinge_friction_Nm = 0.05;
+  p.pole.friction_model = GetParam();
+  p.pole.friction_velocity_rad_s = 1e-3;
+  ArmWorld w(p);
+  const double g = w.gravity_m_s2(), l = p.pole.length_m, m = p.pole.mass_kg;
+  const double a = std::asin(0.5 * p.pole.hinge_friction_Nm / (m * g * l));
+  w.reset(0.0, kPi - a);
+  // the creep's speed over the second half second, after the arm has settled under the load
+  while (w.time_s() < 0.5 - 1e-9) w.step(0.001);
+  const double mid = w.pole_theta_rad();
+  while (w.time_s() < 1.0 - 1e-9) w.step(0.001);
+  const double creep = std::abs(w.pole_theta_rad() - mid) / 0.5;
+  const double drift = std::abs(w.pole_theta_rad() - (kPi - a));
+  std::printf("coulomb friction (%s): %.4f rad off the vertical, drift over 1 s %.3g rad, creep %.3g rad/s\n",
+              std::string(to_string(GetParam())).c_str(), a, drift, creep);
+  // without friction the pole would pass the vertical within a quarter period (0.47 s)
+  EXPECT_LT(drift, 0.05 * a);
+  if (GetParam() == FrictionModel::kTorque) {
+    EXPECT_NEAR(creep, 0.5 * p.pole.friction_velocity_rad_s, 0.1 * 0.5 * p.pole.friction_velocity_rad_s);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, CoulombFriction,
+                         ::testing::Values(FrictionModel::kConstraint, FrictionModel::kTorque),
+                         [](const auto& test) { return std::string(to_string(test.param)); });
 
 // theta_ddot = (g/l) sin(theta) + xddot cos(theta) / l - c theta_dot, by RK4 with xddot held
 // constant over each physics timestep (the simulator's mean acceleration there)
