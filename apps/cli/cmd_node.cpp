@@ -205,7 +205,8 @@ int run_learner(const NodeArgs& a) {
                                     net_summary.dump(2) + "\n");
   if (const auto e = log.write_error(); !e.empty())
     throw core::InputError(e + " (the run's other files are complete)");
-  announce(fmt::format("state learner done {}", s.trials));
+  // a run that a lost node or an abort ended is not "done"
+  announce(fmt::format("state learner {} {}", gave_up.empty() && s.aborted.empty() ? "done" : "aborted", s.trials));
   if (!gave_up.empty()) {
     std::fprintf(stderr,
                  "vrl: error: %s; the run ended after trial %d (the files in %s are complete)\n",

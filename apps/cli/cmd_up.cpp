@@ -34,9 +34,11 @@
 #include "stop.h"
 #include "view_flags.h"
 #include "vrl/core/check.h"
+#include "vrl/envs/arm_envs.h"
 #include "vrl/experiment/config.h"
 #include "vrl/net/nodes.h"
 #include "vrl/net/transport.h"
+#include "vrl/physics/arm_world.h"
 #include "vrl/viewer/run_view.h"
 
 namespace vrl::cli {
@@ -273,6 +275,13 @@ int run_up(const UpArgs& a) {
       throw core::InputError("--external " + role + ": " + why);
     }
     external[role] = e.substr(eq + 1);
+  }
+  // the robot node loads the arm's model only when the learner's session starts, and would then
+  // refuse the run after the nodes and the folder were made: a model MuJoCo cannot load (or a
+  // pole setting it does not fit) is reported now, as vrl learn reports it
+  if (external.count("robot") == 0) {
+    const physics::ArmWorld probe(
+        envs::arm_params(config.hardware, config.timing, config.run.env == experiment::EnvKind::kReal));
   }
   const std::string exe = self_exe();
   // where the nodes' logs (and keys) go

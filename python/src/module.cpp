@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -292,6 +293,10 @@ class EnvCore {
     steps_ = 0;
     running_ = true;
     ++trial_;
+    // room for the longest episode (a decision takes at least one control step), so that no
+    // step reallocates the log; it grows, doubling, only here
+    const std::size_t room = static_cast<std::size_t>(c_.run.success_steps) + 1;
+    if (log_.capacity() - log_.size() < room) log_.reserve(std::max(2 * log_.capacity(), log_.size() + room));
     log_.push_back(kResetCall);
   }
   envs::StepResult do_step(double u) {
