@@ -23,6 +23,9 @@ if(VRL_BUILD_TESTS)
   add_test(NAME cli.up_view_needs_out COMMAND ${expect} "--view needs --out: without it only the nodes run" $<TARGET_FILE:vrl> up --view)
   add_test(NAME cli.up_view_realtime COMMAND ${expect} "--view-speed 2 cannot apply with net.clock = \"realtime\"" $<TARGET_FILE:vrl> up --view --view-speed 2 --set net.clock=\"realtime\" --out ${out}/j)
   add_test(NAME cli.node_view_watchdog COMMAND ${expect} "--view-speed 0.01 would leave 2 s between set points, too close to the robot's watchdog \\(net.watchdog_s = 0.5 s\\): use 0 \\(unpaced\\) or at least 0.08" $<TARGET_FILE:vrl> node learner --env virtual --view --view-speed 0.01 --out ${out}/k)
+  # scripts/peers.sh: every learner's Table 1 from one command, resumable
+  add_test(NAME cli.peers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/peers_test.sh $<TARGET_FILE:vrl> ${PROJECT_SOURCE_DIR} ${out}/peers)
+  set_tests_properties(cli.peers PROPERTIES TIMEOUT 300)
   # a model MuJoCo cannot load is refused before any node or folder is made
   add_test(NAME cli.up_bad_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/up_bad_model.sh $<TARGET_FILE:vrl> ${out}/up-bad-model ${data}/unknown_key.toml)
   set_tests_properties(cli.up_view_needs_out cli.up_view_realtime cli.node_view_watchdog cli.up_bad_model PROPERTIES TIMEOUT 30)
