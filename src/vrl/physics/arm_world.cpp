@@ -690,15 +690,14 @@ double ArmWorld::hand_x_max_m() const { return impl_->x_max; }
 double ArmWorld::gravity_m_s2() const { return -impl_->m->opt.gravity[2]; }
 
 mjModel* copy_mujoco_model(const ArmWorld& world) {
-  // mj_copyModel lays the copy out by the sizes, so it needs the model whole: show the hidden
-  // geoms for the copy, then hide them in both again
-  mjModel& m = *world.impl_->m;
-  const int hidden = m.ngeom;
-  m.ngeom = world.impl_->ngeom_loaded;
-  mjModel* copy = mj_copyModel(nullptr, &m);
-  m.ngeom = hidden;
+  // mj_copyModel lays the copy out by the sizes, so it needs the model whole: copy from a
+  // shallow copy of the struct that shows the hidden geoms (the world's model is not touched),
+  // then hide them in the copy as the world does
+  mjModel whole = *world.impl_->m;
+  whole.ngeom = world.impl_->ngeom_loaded;
+  mjModel* copy = mj_copyModel(nullptr, &whole);
   VRL_CHECK(copy != nullptr);
-  copy->ngeom = hidden;
+  copy->ngeom = world.impl_->m->ngeom;
   return copy;
 }
 
